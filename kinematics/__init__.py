@@ -1,0 +1,28 @@
+"""Kinematic model of the hybrid5 robot: designs, closed-form IK/FK, Jacobians, reachability.
+
+>>> from hybrid5.kinematics import Design, Robot
+>>> robot = Robot(Design.load("wu2017"))
+>>> q = robot.ik([0.0, 0.0, -0.9, 0.0, 0.0])
+"""
+
+from .design import JOINT_NAMES, Body, Design, Drives, Geometry, Limits
+from .errors import DesignError, Hybrid5Error, InvalidInputError, UnreachablePoseError
+from .robot import POSE_NAMES, Reachability, Reason, Robot, SymbolicKinematics
+
+__all__ = [
+    "JOINT_NAMES",
+    "POSE_NAMES",
+    "Body",
+    "Design",
+    "DesignError",
+    "Drives",
+    "Geometry",
+    "Hybrid5Error",
+    "InvalidInputError",
+    "Limits",
+    "Reachability",
+    "Reason",
+    "Robot",
+    "SymbolicKinematics",
+    "UnreachablePoseError",
+]

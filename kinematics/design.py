@@ -1,0 +1,352 @@
+"""Robot designs: geometry, joint limits, body model and drives, loaded from validated TOML.
+
+A design file has four tables, ``[geometry]``, ``[limits]``, ``[body]`` and ``[drives]``, plus a
+top-level ``name``. Every key is required, no other key is accepted, and every value is checked
+(finite, positive where a length or mass, ranges with min < max, a reachable workspace). The
+shipped designs live in ``hybrid5/kinematics/designs``; ``Design.load("wu2017")`` reads one by
+name, ``Design.load(path)`` reads any file.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import asdict, dataclass, fields, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .errors import DesignError
+
+N_JOINTS = 5
+
+
+def _check_real(table: str, key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise DesignError(f"[{table}] {key} = {value!r}: expected a number")
+    value = float(value)
+    if not math.isfinite(value):
+        raise DesignError(f"[{table}] {key} = {value!r}: must be finite")
+    return value
+
+
+def _check_positive(table: str, key: str, value: float, *, allow_zero: bool = False) -> None:
+    if value < 0 or (value == 0 and not allow_zero):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise DesignError(f"[{table}] {key} = {value!r}: must be {bound}")
+
+
+@dataclass(frozen=True)
+class _Table:
+    """A flat table of named reals; subclasses list which may be zero."""
+
+    table: ClassVar[str] = ""
+    may_be_zero: ClassVar[frozenset[str]] = frozenset()
+    may_be_negative: ClassVar[frozenset[str]] = frozenset()
+
+    @classmethod
+    def from_dict(cls, data: Any):
+        if not isinstance(data, dict):
+            raise DesignError(f"[{cls.table}] must be a table, got {data!r}")
+        names = [f.name for f in fields(cls)]
+        unknown = sorted(set(data) - set(names))
+        if unknown:
+            raise DesignError(f"[{cls.table}] unknown key(s) {unknown}; allowed keys are {names}")
+        missing = [n for n in names if n not in data]
+        if missing:
+            raise DesignError(f"[{cls.table}] missing key(s) {missing}")
+        values = {}
+        for name in names:
+            value = _check_real(cls.table, name, data[name])
+            if name not in cls.may_be_negative:
+                _check_positive(cls.table, name, value, allow_zero=name in cls.may_be_zero)
+            values[name] = value
+        return cls(**values)
+
+
+@dataclass(frozen=True)
+class Geometry(_Table):
+    """Link lengths in m (seed notation: O1A = R, O3C = r, AB = L1, BC = L2, O3G = L3, GH = L4,
+    HP = L5)."""
+
+    table: ClassVar[str] = "geometry"
+    R: float
+    r: float
+    L1: float
+    L2: float
+    L3: float
+    L4: float
+    L5: float
+
+    @property
+    def delta_offset(self) -> float:
+        """``R - r`` (m): the delta's kinematics depend on ``R - r``, ``L1`` and ``L2`` only."""
+        return self.R - self.r
+
+    @property
+    def tool_length(self) -> float:
+        """``L4 + L5`` (m): swing axis G to tool tip P."""
+        return self.L4 + self.L5
+
+
+@dataclass(frozen=True)
+class Limits(_Table):
+    """Joint ranges (rad): drive angle, swing angle and the ball-joint cone half-angle."""
+
+    table: ClassVar[str] = "limits"
+    may_be_negative: ClassVar[frozenset[str]] = frozenset(
+        {"theta_min", "theta_max", "alpha_min", "alpha_max"}
+    )
+    theta_min: float
+    theta_max: float
+    alpha_min: float
+    alpha_max: float
+    cone: float
+
+
+@dataclass(frozen=True)
+class Body(_Table):
+    """Body model for the dynamics (kg, m, kg·m²); see ``docs/conventions.md``."""
+
+    table: ClassVar[str] = "body"
+    may_be_zero: ClassVar[frozenset[str]] = frozenset(
+        {"elbow_mass", "payload_mass", "arm_inertia_com", "swing_inertia_com",
+         "tool_inertia_axial", "tool_inertia_transverse", "swing_com", "tool_com", "arm_com"}
+    )
+    arm_mass: float
+    arm_com: float
+    arm_inertia_com: float
+    elbow_mass: float
+    forearm_mass: float
+    platform_mass: float
+    swing_mass: float
+    swing_com: float
+    swing_inertia_com: float
+    tool_mass: float
+    tool_com: float
+    tool_inertia_axial: float
+    tool_inertia_transverse: float
+    payload_mass: float
+
+
+_DRIVE_KEYS = ("gear_ratio", "rotor_inertia", "motor_peak_torque", "motor_max_speed",
+               "viscous_friction", "coulomb_friction")
+_DRIVE_MAY_BE_ZERO = frozenset({"rotor_inertia", "viscous_friction", "coulomb_friction"})
+JOINT_NAMES = ("theta1", "theta2", "theta3", "alpha", "beta")
+
+
+@dataclass(frozen=True)
+class Drives:
+    """Per-joint drive data, joint order ``(theta1, theta2, theta3, alpha, beta)``.
+
+    ``gear_ratio`` N_j (-), ``rotor_inertia`` J_j (kg·m², motor side), ``motor_peak_torque``
+    (N·m, motor side), ``motor_max_speed`` (rad/s, motor side), ``viscous_friction``
+    (N·m·s/rad, joint side) and ``coulomb_friction`` (N·m, joint side). Each is a ``(5,)`` array.
+    """
+
+    table: ClassVar[str] = "drives"
+    gear_ratio: np.ndarray
+    rotor_inertia: np.ndarray
+    motor_peak_torque: np.ndarray
+    motor_max_speed: np.ndarray
+    viscous_friction: np.ndarray
+    coulomb_friction: np.ndarray
+
+    @classmethod
+    def from_dict(cls, data: Any) -> Drives:
+        if not isinstance(data, dict):
+            raise DesignError(f"[drives] must be a table, got {data!r}")
+        unknown = sorted(set(data) - set(_DRIVE_KEYS))
+        if unknown:
+            raise DesignError(f"[drives] unknown key(s) {unknown}; allowed keys are {list(_DRIVE_KEYS)}")
+        missing = [k for k in _DRIVE_KEYS if k not in data]
+        if missing:
+            raise DesignError(f"[drives] missing key(s) {missing}")
+        values = {}
+        for key in _DRIVE_KEYS:
+            seq = data[key]
+            if not isinstance(seq, list | tuple | np.ndarray) or len(seq) != N_JOINTS:
+                raise DesignError(f"[drives] {key} = {seq!r}: expected a list of {N_JOINTS} numbers "
+                                  f"in joint order {list(JOINT_NAMES)}")
+            arr = np.empty(N_JOINTS)
+            for j, item in enumerate(seq):
+                name = f"{key}[{j}] ({JOINT_NAMES[j]})"
+                arr[j] = _check_real("drives", name, item)
+                _check_positive("drives", name, arr[j], allow_zero=key in _DRIVE_MAY_BE_ZERO)
+            arr.setflags(write=False)
+            values[key] = arr
+        return cls(**values)
+
+    @property
+    def peak_torque(self) -> np.ndarray:
+        """Joint-side torque limit ``N_j · motor_peak_torque_j`` (N·m), shape (5,)."""
+        return self.gear_ratio * self.motor_peak_torque
+
+    @property
+    def max_speed(self) -> np.ndarray:
+        """Joint-side speed limit ``motor_max_speed_j / N_j`` (rad/s), shape (5,)."""
+        return self.motor_max_speed / self.gear_ratio
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Drives):
+            return NotImplemented
+        return all(np.array_equal(getattr(self, k), getattr(other, k)) for k in _DRIVE_KEYS)
+
+    __hash__ = None  # mutable-looking arrays: not hashable
+
+
+@dataclass(frozen=True)
+class Design:
+    """A complete robot design. Load with :meth:`Design.load`; build with :meth:`from_dict`.
+
+    Examples
+    --------
+    >>> from hybrid5.kinematics import Design
+    >>> d = Design.load("wu2017")
+    >>> d.geometry.L2
+    0.7
+    """
+
+    name: str
+    geometry: Geometry
+    limits: Limits
+    body: Body
+    drives: Drives
+
+    _TABLES: ClassVar[dict[str, type]] = {
+        "geometry": Geometry, "limits": Limits, "body": Body, "drives": Drives,
+    }
+
+    # --- construction -----------------------------------------------------------------------
+
+    @classmethod
+    def from_dict(cls, data: Any, *, source: str = "<dict>") -> Design:
+        """Build and validate a design from a nested dictionary (the TOML's structure)."""
+        if not isinstance(data, dict):
+            raise DesignError(f"{source}: a design must be a table, got {type(data).__name__}")
+        allowed = {"name", *cls._TABLES}
+        unknown = sorted(set(data) - allowed)
+        if unknown:
+            raise DesignError(f"{source}: unknown key(s) {unknown}; allowed are {sorted(allowed)}")
+        missing = [k for k in ("name", *cls._TABLES) if k not in data]
+        if missing:
+            raise DesignError(f"{source}: missing key(s) {missing}")
+        name = data["name"]
+        if not isinstance(name, str) or not name:
+            raise DesignError(f"{source}: name = {name!r}: expected a non-empty string")
+        try:
+            parts = {key: table.from_dict(data[key]) for key, table in cls._TABLES.items()}
+        except DesignError as err:
+            raise DesignError(f"{source}: {err}") from None
+        design = cls(name=name, **parts)
+        design._check_consistency(source)
+        return design
+
+    @classmethod
+    def load(cls, name_or_path: str | Path) -> Design:
+        """Load a shipped design by name (``"wu2017"``) or any design file by path."""
+        path = Path(name_or_path)
+        if path.suffix != ".toml" and not path.exists():
+            shipped = resources.files(__package__) / "designs" / f"{name_or_path}.toml"
+            if not shipped.is_file():
+                raise DesignError(
+                    f"design {str(name_or_path)!r}: no such file and no shipped design of that "
+                    f"name; shipped designs are {cls.shipped()}"
+                )
+            return cls.from_toml(shipped.read_text(), source=f"design {name_or_path!r}")
+        if not path.is_file():
+            raise DesignError(f"design file {str(path)!r} does not exist")
+        return cls.from_toml(path.read_text(), source=str(path))
+
+    @classmethod
+    def from_toml(cls, text: str, *, source: str = "<toml>") -> Design:
+        """Parse and validate a design from TOML text."""
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as err:
+            raise DesignError(f"{source}: not valid TOML: {err}") from None
+        return cls.from_dict(data, source=source)
+
+    @staticmethod
+    def shipped() -> list[str]:
+        """Names of the designs shipped with the package."""
+        folder = resources.files(__package__) / "designs"
+        return sorted(p.name.removesuffix(".toml") for p in folder.iterdir()
+                      if p.name.endswith(".toml"))
+
+    def _check_consistency(self, source: str) -> None:
+        lim, geo = self.limits, self.geometry
+        for low, high in (("theta_min", "theta_max"), ("alpha_min", "alpha_max")):
+            lo, hi = getattr(lim, low), getattr(lim, high)
+            if not lo < hi:
+                raise DesignError(f"{source}: [limits] {low} = {lo!r} must be < {high} = {hi!r}")
+        if not lim.theta_min > -math.pi / 2 or not lim.theta_max < math.pi:
+            raise DesignError(
+                f"{source}: [limits] drive range [{lim.theta_min!r}, {lim.theta_max!r}] rad must lie "
+                f"inside (-pi/2, pi)")
+        if not lim.cone < math.pi / 2:
+            raise DesignError(f"{source}: [limits] cone = {lim.cone!r} rad must be < pi/2")
+        # The forward kinematics orients the three-sphere intersection by the triangle of the
+        # virtual elbows, which stays counter-clockwise only while R - r + L1 cos(theta) > 0.
+        worst_cos = min(math.cos(lim.theta_min), math.cos(lim.theta_max))
+        if geo.delta_offset + geo.L1 * worst_cos <= 0:
+            raise DesignError(
+                f"{source}: [geometry] R - r = {geo.delta_offset!r} m with L1 = {geo.L1!r} m: "
+                f"R - r + L1*cos(theta) must stay > 0 over the drive range")
+        # Some pose is reachable iff the symmetric posture theta1 = theta2 = theta3 = t assembles
+        # for some t in range: the platform is then on the axis, the cone is met, and no other
+        # posture brings all three virtual elbows closer to one point (see docs/conventions.md).
+        best_cos = 1.0 if lim.theta_min <= 0 <= lim.theta_max else max(
+            math.cos(lim.theta_min), math.cos(lim.theta_max))
+        if geo.delta_offset + geo.L1 * best_cos >= geo.L2:
+            raise DesignError(
+                f"{source}: [geometry] L2 = {geo.L2!r} m is too short: it must exceed "
+                f"R - r + L1*cos(theta) = {geo.delta_offset + geo.L1 * best_cos!r} m for some "
+                f"drive angle in range, else no pose is reachable")
+
+    # --- output -------------------------------------------------------------------------------
+
+    def to_dict(self) -> dict[str, Any]:
+        """The nested dictionary that :meth:`from_dict` accepts (lists for the drives)."""
+        out: dict[str, Any] = {"name": self.name}
+        for key in ("geometry", "limits", "body"):
+            out[key] = asdict(getattr(self, key))
+        out["drives"] = {k: [float(v) for v in getattr(self.drives, k)] for k in _DRIVE_KEYS}
+        return out
+
+    def to_toml(self) -> str:
+        """TOML text that :meth:`from_toml` reads back to an equal design (floats by ``repr``)."""
+        data = self.to_dict()
+        lines = ["# hybrid5 design, SI units (m, rad, kg, kg*m^2, N*m, rad/s)",
+                 f"name = {_toml_string(data['name'])}"]
+        for table in ("geometry", "limits", "body", "drives"):
+            lines += ["", f"[{table}]"]
+            for key, value in data[table].items():
+                text = ("[" + ", ".join(repr(float(v)) for v in value) + "]"
+                        if isinstance(value, list) else repr(float(value)))
+                lines.append(f"{key} = {text}")
+        return "\n".join(lines) + "\n"
+
+    def save(self, path: str | Path) -> Path:
+        """Write the design as TOML to ``path`` and return the path."""
+        path = Path(path)
+        path.write_text(self.to_toml())
+        return path
+
+    def with_geometry(self, **lengths: float) -> Design:
+        """A copy with some geometry values replaced, validated like a loaded file."""
+        data = self.to_dict()
+        unknown = sorted(set(lengths) - set(data["geometry"]))
+        if unknown:
+            raise DesignError(f"unknown geometry key(s) {unknown}")
+        data["geometry"].update(lengths)
+        return Design.from_dict(data, source=f"{self.name} (modified)")
+
+    def renamed(self, name: str) -> Design:
+        return replace(self, name=name)
+
+
+def _toml_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'

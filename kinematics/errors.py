@@ -1,0 +1,43 @@
+"""The toolkit's exception hierarchy.
+
+Every error a user can provoke with bad input derives from :class:`Hybrid5Error` and from
+``ValueError``, and its message names the offending value, the key or axis, and the limit.
+"""
+
+from __future__ import annotations
+
+
+class Hybrid5Error(Exception):
+    """Base class of every error raised on purpose by hybrid5."""
+
+
+class InvalidInputError(Hybrid5Error, ValueError):
+    """An argument has the wrong shape, is not finite or is outside its documented domain."""
+
+
+class DesignError(Hybrid5Error, ValueError):
+    """A design file or dictionary is malformed: unknown or missing key, value out of range."""
+
+
+class UnreachablePoseError(Hybrid5Error, ValueError):
+    """A pose or joint vector lies outside the workspace.
+
+    Attributes
+    ----------
+    row : int
+        Index of the first failing row of the batch (0 for a single pose).
+    arm : int
+        Arm number 1..3 that fails, or 0 when the wrist (swing range) fails.
+    reason : Reason
+        The failing condition.
+    excess : float
+        By how much the condition fails, in the condition's unit (rad for angle limits,
+        dimensionless for the assembly condition).
+    """
+
+    def __init__(self, message: str, *, row: int, arm: int, reason, excess: float):
+        super().__init__(message)
+        self.row = row
+        self.arm = arm
+        self.reason = reason
+        self.excess = excess

@@ -1,0 +1,1 @@
+"""Optimisation layer: paths, time-optimal parameterisation, optimal control, synthesis."""

@@ -1,0 +1,1 @@
+"""Studies: workspace and cycle-time maps, synthesis studies, the paper reproduction, report, CLI."""

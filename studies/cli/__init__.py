@@ -1,0 +1,18 @@
+"""The ``hybrid5`` command line. Each topic registers its commands on :data:`app` from its own module."""
+
+from __future__ import annotations
+
+import typer
+
+app = typer.Typer(
+    name="hybrid5",
+    help="Planning, timing and sizing of the five-axis hybrid robot (rotary delta + swing/roll wrist).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+# Command modules register themselves on ``app`` when imported.
+from . import kinematics as _kinematics  # noqa: E402, F401
+
+__all__ = ["app"]
