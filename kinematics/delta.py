@@ -78,18 +78,31 @@ def arm_ik(p, arm: int, offset, L1, L2, *, elbow_out: bool = True):
     k = (L1**2 + a**2 + b**2 + e**2 - L2**2) / (2.0 * L1)
     ratio = k / op.sqrt(a**2 + b**2)
     psi0 = op.atan2(-a, -b)
-    if elbow_out:
-        theta = psi0 + op.asin(ratio)
-    else:
-        theta = psi0 + math.pi - op.asin(ratio)
+    theta = psi0 + op.asin(ratio) if elbow_out else psi0 + math.pi - op.asin(ratio)
     return theta, ratio
 
 
 def virtual_elbow(theta, arm: int, offset, L1):
     """Virtual elbow ``S_i = B_i - r u_i`` (m) as a 3-tuple, for drive angle ``theta``."""
+    return virtual_elbow_trig(op.cos(theta), op.sin(theta), arm, offset, L1)
+
+
+def virtual_elbow_trig(cos_theta, sin_theta, arm: int, offset, L1):
+    """:func:`virtual_elbow` from ``cos θ`` and ``sin θ`` already computed."""
     c, s = ARM_DIRECTIONS[arm]
-    radial = offset + L1 * op.cos(theta)
-    return (radial * c, radial * s, -L1 * op.sin(theta))
+    radial = offset + L1 * cos_theta
+    return (radial * c, radial * s, -L1 * sin_theta)
+
+
+def branch_indicator_trig(p, cos_theta, sin_theta, arm: int, offset, L1):
+    r""":math:`w_i\cdot t_i = -L_1(\sin\theta_i(u_i\cdot p - R + r) + \cos\theta_i z_0)` (m²/rad).
+
+    Positive on the elbow-out branch, zero at the inverse (serial) singularity, negative on the
+    elbow-in branch (:func:`arm_ik`); the :math:`L_1^2\sin\theta\cos\theta` terms of
+    :math:`w_i = p - S_i` and :math:`t_i = dB_i/d\theta_i` cancel.
+    """
+    c, s = ARM_DIRECTIONS[arm]
+    return -L1 * (sin_theta * (c * p[0] + s * p[1] - offset) + cos_theta * p[2])
 
 
 def elbow(theta, arm: int, R, L1):
@@ -124,9 +137,17 @@ def platform_fk(theta1, theta2, theta3, offset, L1, L2):
     discriminant : like the inputs
         :math:`L_2^2 - x^2 - y^2` (m²); the arms assemble iff it is >= 0.
     """
-    s1 = virtual_elbow(theta1, 0, offset, L1)
-    s2 = virtual_elbow(theta2, 1, offset, L1)
-    s3 = virtual_elbow(theta3, 2, offset, L1)
+    centres = (virtual_elbow(theta1, 0, offset, L1), virtual_elbow(theta2, 1, offset, L1),
+               virtual_elbow(theta3, 2, offset, L1))
+    return trilaterate(*centres, L2)
+
+
+def trilaterate(s1, s2, s3, L2):
+    """The lower intersection of three spheres of radius ``L2`` centred at ``s1, s2, s3``.
+
+    See :func:`platform_fk` for the construction and the choice of the lower point (the
+    centres must be counter-clockwise seen from above). Returns ``(p, discriminant)``.
+    """
     d12 = op.sub3(s2, s1)
     d13 = op.sub3(s3, s1)
     d = op.norm3(d12)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any, ClassVar
@@ -173,8 +173,9 @@ class Drives:
             arr = np.empty(N_JOINTS)
             for j, item in enumerate(seq):
                 name = f"{key}[{j}] ({JOINT_NAMES[j]})"
-                arr[j] = _check_real("drives", name, item)
-                _check_positive("drives", name, arr[j], allow_zero=key in _DRIVE_MAY_BE_ZERO)
+                value = _check_real("drives", name, item)
+                _check_positive("drives", name, value, allow_zero=key in _DRIVE_MAY_BE_ZERO)
+                arr[j] = value
             arr.setflags(write=False)
             values[key] = arr
         return cls(**values)
@@ -282,10 +283,10 @@ class Design:
             lo, hi = getattr(lim, low), getattr(lim, high)
             if not lo < hi:
                 raise DesignError(f"{source}: [limits] {low} = {lo!r} must be < {high} = {hi!r}")
-        if not lim.theta_min > -math.pi / 2 or not lim.theta_max < math.pi:
-            raise DesignError(
-                f"{source}: [limits] drive range [{lim.theta_min!r}, {lim.theta_max!r}] rad must lie "
-                f"inside (-pi/2, pi)")
+        if not lim.theta_min > -math.pi / 2:
+            raise DesignError(f"{source}: [limits] theta_min = {lim.theta_min!r} rad must be > -pi/2")
+        if not lim.theta_max < math.pi:
+            raise DesignError(f"{source}: [limits] theta_max = {lim.theta_max!r} rad must be < pi")
         if not lim.cone < math.pi / 2:
             raise DesignError(f"{source}: [limits] cone = {lim.cone!r} rad must be < pi/2")
         # The forward kinematics orients the three-sphere intersection by the triangle of the
@@ -343,9 +344,6 @@ class Design:
             raise DesignError(f"unknown geometry key(s) {unknown}")
         data["geometry"].update(lengths)
         return Design.from_dict(data, source=f"{self.name} (modified)")
-
-    def renamed(self, name: str) -> Design:
-        return replace(self, name=name)
 
 
 def _toml_string(text: str) -> str:

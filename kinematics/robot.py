@@ -158,22 +158,35 @@ class Robot:
         )
 
     def _margins(self, p, thetas, ratios, alpha):
-        """Reachability margins (>= 0 when met), in checking order, with their (arm, reason)."""
+        """Reachability margins (>= 0 when met), in checking order, with their (arm, reason).
+
+        Drive and swing margins are in rad; the assembly margin is ``1 - |K/rho|`` and the cone
+        margin ``sin(cone) - |h_i·p| / L2`` (dimensionless; :func:`_excess` turns a failing one
+        into rad).
+        """
         lim = self.design.limits
+        sin_cone = math.sin(lim.cone)
         margins, labels = [], []
         for i in range(3):
-            lean = op.fabs(-delta.ARM_DIRECTIONS[i][1] * p[0] + delta.ARM_DIRECTIONS[i][0] * p[1])
+            c, s = delta.ARM_DIRECTIONS[i]
             margins += [
                 1.0 - op.fabs(ratios[i]),
                 thetas[i] - lim.theta_min,
                 lim.theta_max - thetas[i],
-                lim.cone - op.asin(op.fmin(lean / self._L2, 1.0)),
+                sin_cone - op.fabs(-s * p[0] + c * p[1]) / self._L2,
             ]
             labels += [(i + 1, Reason.ASSEMBLY), (i + 1, Reason.DRIVE_MIN),
                        (i + 1, Reason.DRIVE_MAX), (i + 1, Reason.CONE)]
         margins += [alpha - lim.alpha_min, lim.alpha_max - alpha]
         labels += [(0, Reason.SWING_MIN), (0, Reason.SWING_MAX)]
         return margins, labels
+
+    def _excess(self, reason: int, margin: np.ndarray) -> np.ndarray:
+        """How far a failing condition fails, in its unit (rad for angles), from its margin."""
+        if reason == Reason.CONE:
+            lean = np.minimum(math.sin(self.design.limits.cone) - margin, 1.0)
+            return np.arcsin(lean) - self.design.limits.cone
+        return -margin
 
     # --- numpy API -------------------------------------------------------------------------------
 
@@ -201,7 +214,7 @@ class Robot:
             solved = self._thetas_of_platform(p, elbow_out)
             thetas = tuple(s[0] for s in solved)
             margins, labels = self._margins(p, thetas, tuple(s[1] for s in solved), cols[3])
-        verdict = _first_failure(np.stack(margins, axis=1), labels)
+        verdict = self._first_failure(margins, labels)
         return verdict, p, thetas
 
     def ik(self, poses, *, branch: str = "elbow_out", strict: bool = False) -> np.ndarray:
@@ -272,16 +285,47 @@ class Robot:
 
     def _joint_reachability(self, rows, elbow_out):
         thetas = (rows[:, 0], rows[:, 1], rows[:, 2])
+        trig = [(np.cos(t), np.sin(t)) for t in thetas]
+        centres = [delta.virtual_elbow_trig(ct, st, i, self._offset, self._L1)
+                   for i, (ct, st) in enumerate(trig)]
         with np.errstate(invalid="ignore"):
-            p, disc = delta.platform_fk(*thetas, self._offset, self._L1, self._L2)
-            ratios = self._thetas_of_platform(p, True)
-            margins, labels = self._margins(p, thetas, tuple(s[1] for s in ratios), rows[:, 3])
-            _, _, diag_b = delta.platform_jacobian(p, thetas, self._offset, self._L1)
-        # the delta assembles as a whole or not at all: check it before the per-arm conditions
+            p, disc = delta.trilaterate(*centres, self._L2)
+        # an assembled delta closes every arm's loop: the IK ratios are within [-1, 1]
+        margins, labels = self._margins(p, thetas, (0.0, 0.0, 0.0), rows[:, 3])
         sign = 1.0 if elbow_out else -1.0
-        margins = [disc / self._L2**2, *margins, *(sign * b for b in diag_b)]
+        branch = [sign * delta.branch_indicator_trig(p, ct, st, i, self._offset, self._L1)
+                  for i, (ct, st) in enumerate(trig)]
+        # the delta assembles as a whole or not at all: check it before the per-arm conditions
+        margins = [disc / self._L2**2, *margins, *branch]
         labels = [(0, Reason.ASSEMBLY), *labels, *((i + 1, Reason.BRANCH) for i in range(3))]
-        return _first_failure(np.stack(margins, axis=1), labels), p
+        return self._first_failure(margins, labels), p
+
+    def _first_failure(self, margins, labels) -> Reachability:
+        """First condition (in checking order) whose margin is negative or NaN, per row.
+
+        The mask is one pass over the margins; reasons and excesses are worked out only for
+        the failing rows.
+        """
+        n = np.broadcast_shapes(*(np.shape(m) for m in margins))[0]
+        reachable = np.ones(n, dtype=bool)
+        for m in margins:
+            reachable &= m >= 0.0
+        reason = np.zeros(n, dtype=np.int64)
+        arm = np.zeros(n, dtype=np.int64)
+        excess = np.zeros(n)
+        failed = np.flatnonzero(~reachable)
+        if failed.size:
+            sub = np.stack([np.broadcast_to(m, (n,))[failed] for m in margins], axis=1)
+            first = np.argmax(~(sub >= 0.0), axis=1)
+            arm[failed] = np.array([a for a, _ in labels])[first]
+            reason[failed] = np.array([int(r) for _, r in labels])[first]
+            chosen = sub[np.arange(failed.size), first]
+            amount = np.empty(failed.size)
+            for code in np.unique(reason[failed]):
+                sel = reason[failed] == code
+                amount[sel] = self._excess(int(code), chosen[sel])
+            excess[failed] = np.where(np.isnan(amount), np.inf, amount)
+        return Reachability(reachable=reachable, reason=reason, arm=arm, excess=excess)
 
     def _finish(self, out, verdict, single, strict, rows, what, names):
         bad = ~verdict.reachable
@@ -428,24 +472,6 @@ class Robot:
     def symbolic(self) -> SymbolicKinematics:
         """CasADi functions of the same formulas, built once per robot."""
         return SymbolicKinematics(self)
-
-
-def _first_failure(margins: np.ndarray, labels) -> Reachability:
-    """First column (in checking order) whose margin is negative or NaN, per row."""
-    failed = ~(margins >= 0.0)
-    reachable = ~failed.any(axis=1)
-    first = np.argmax(failed, axis=1)
-    arms = np.array([a for a, _ in labels])
-    reasons = np.array([int(r) for _, r in labels])
-    rows = np.arange(margins.shape[0])
-    excess = -margins[rows, first]
-    excess = np.where(np.isnan(excess), np.inf, excess)
-    return Reachability(
-        reachable=reachable,
-        reason=np.where(reachable, 0, reasons[first]),
-        arm=np.where(reachable, 0, arms[first]),
-        excess=np.where(reachable, 0.0, excess),
-    )
 
 
 class SymbolicKinematics:
