@@ -1,0 +1,515 @@
+r"""Geometric paths in tool space and their images in joint space, with exact derivatives.
+
+A :class:`ToolPath` is a tool pose :math:`X(s) = (x, y, z, \alpha, \beta)(s)` along a path
+parameter :math:`s \in [0, L]` (m) made of straight lines and circular arcs, each parameterised
+exactly by its arc length in a coordinate space :math:`y \in \mathbb R^d`, mapped to poses by
+
+.. math::
+    X(s) = T\,y(s) + c_0 + c_1 s, \qquad X'(s) = T\,y'(s) + c_1, \qquad X''(s) = T\,y''(s).
+
+- :func:`standard_cycle`: the 25/305/25 mm pick-and-place move (``d = 3``: the tool tip; the roll
+  turns in proportion to the arc length; ``s`` is the tip's arc length).
+- :func:`waypoint_path`: straight moves through tool poses blended by circular arcs at the corners
+  (``d = 5``: :math:`y = (x, y, z, \rho\alpha, \rho\beta)` with the angle scale :math:`\rho`, so
+  ``s`` is the arc length in that metric).
+- :func:`line`, :func:`arc`: single moves.
+
+A :class:`JointPath` maps a tool path through the closed-form inverse kinematics
+(:attr:`hybrid5.kinematics.Robot.symbolic`): :math:`q(s) = \mathrm{IK}(X(s))` and, by CasADi's
+forward-mode automatic differentiation of that closed form,
+
+.. math::
+    q' = \frac{\partial \mathrm{IK}}{\partial X} X', \qquad
+    q'' = \frac{\partial \mathrm{IK}}{\partial X} X'' + \frac{\partial^2 \mathrm{IK}}{\partial X^2}
+    [X', X'],
+
+exact to rounding, not a spline through samples. At a breakpoint (a junction of two segments) the
+second derivative jumps; ``side="right"`` (default) or ``"left"`` chooses the one-sided value.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from hybrid5.kinematics.errors import InvalidInputError
+from hybrid5.kinematics.robot import POSE_NAMES, Robot
+
+from .status import InfeasibleError
+
+__all__ = [
+    "Arc",
+    "JointPath",
+    "Line",
+    "ToolPath",
+    "arc",
+    "line",
+    "standard_cycle",
+    "waypoint_path",
+]
+
+#: Pick-and-place cycle: half width (m), rise (m), default blend radius (m), default centre (m).
+CYCLE_HALF_WIDTH = 0.1525
+CYCLE_RISE = 0.025
+CYCLE_BLEND = 0.0125
+CYCLE_CENTRE = (0.0, 0.0, -0.85)
+
+#: Coordinates closer than this (m) count as the same point; turns below it (rad) as straight.
+GEOMETRIC_TOL = 1e-9
+#: Corners turning by more than pi minus this (rad) are reversals: the path stops there.
+REVERSAL_TOL = 1e-6
+#: Sampling step (m of s) of the workspace check done when a JointPath is built.
+WORKSPACE_CHECK_STEP = 5e-4
+
+
+@dataclass(frozen=True)
+class Line:
+    """Straight segment from ``start`` to ``end`` in ``R^d``, by arc length ``u in [0, length]``."""
+
+    start: np.ndarray
+    end: np.ndarray
+
+    @cached_property
+    def length(self) -> float:
+        return float(np.linalg.norm(self.end - self.start))
+
+    def evaluate(self, u: np.ndarray, order: int) -> np.ndarray:
+        """``y``, ``y'`` or ``y''`` at local arc lengths ``u`` (n,), shape (n, d)."""
+        t = (self.end - self.start) / self.length
+        if order == 0:
+            return self.start + u[:, None] * t
+        if order == 1:
+            return np.broadcast_to(t, (u.shape[0], t.shape[0])).copy()
+        return np.zeros((u.shape[0], t.shape[0]))
+
+
+@dataclass(frozen=True)
+class Arc:
+    r"""Circular arc in ``R^d`` by arc length: :math:`y(u) = c + r(\cos(u/r)e_1 + \sin(u/r)e_2)`.
+
+    ``e1`` (unit, from the centre to the start point) and ``e2`` (unit, the start tangent) are
+    orthogonal; the arc turns by ``angle`` (rad), so its length is ``radius * angle``.
+    """
+
+    centre: np.ndarray
+    e1: np.ndarray
+    e2: np.ndarray
+    radius: float
+    angle: float
+
+    @property
+    def length(self) -> float:
+        return self.radius * self.angle
+
+    def evaluate(self, u: np.ndarray, order: int) -> np.ndarray:
+        """``y``, ``y'`` or ``y''`` at local arc lengths ``u`` (n,), shape (n, d)."""
+        phi = (u / self.radius)[:, None]
+        c, s = np.cos(phi), np.sin(phi)
+        if order == 0:
+            return self.centre + self.radius * (c * self.e1 + s * self.e2)
+        if order == 1:
+            return -s * self.e1 + c * self.e2
+        return -(c * self.e1 + s * self.e2) / self.radius
+
+
+@dataclass(frozen=True)
+class ToolPath:
+    r"""Tool poses along a chain of arc-length segments (see the module docstring).
+
+    Attributes
+    ----------
+    segments : tuple of Line or Arc
+        In path order, each in the coordinate space ``R^d``.
+    T : (5, d) array
+        Map from the coordinates to poses.
+    c0, c1 : (5,) arrays
+        Pose offset and pose rate per unit ``s`` added to ``T y(s)``.
+    stops : tuple of float
+        Path positions (m) where the tangent is discontinuous (unblended reversals): the
+        motion must come to rest there.
+    notes : tuple of str
+        What the constructor changed (dropped duplicate waypoints, reduced blend radii).
+    """
+
+    segments: tuple
+    T: np.ndarray
+    c0: np.ndarray
+    c1: np.ndarray
+    stops: tuple[float, ...] = ()
+    notes: tuple[str, ...] = field(default=())
+
+    @cached_property
+    def breakpoints(self) -> np.ndarray:
+        """Segment junctions ``s`` (m), shape (n_segments + 1,), from 0 to :attr:`length`."""
+        return np.concatenate([[0.0], np.cumsum([seg.length for seg in self.segments])])
+
+    @property
+    def length(self) -> float:
+        """Total path length ``L`` (m of ``s``)."""
+        return float(self.breakpoints[-1])
+
+    def segment_index(self, s: np.ndarray, side: str = "right") -> np.ndarray:
+        """Index of the segment holding each ``s``; at a junction the ``side`` one."""
+        if side not in ("left", "right"):
+            raise InvalidInputError(f"side = {side!r}: expected 'left' or 'right'")
+        idx = np.searchsorted(self.breakpoints, s, side=side) - 1
+        return np.clip(idx, 0, len(self.segments) - 1)
+
+    def __call__(self, s, order: int = 0, *, side: str = "right") -> np.ndarray:
+        """Pose ``X(s)`` (order 0), ``X'(s)`` (1) or ``X''(s)`` (2).
+
+        Parameters
+        ----------
+        s : float or (n,) array
+            Path positions in ``[0, length]`` (m).
+        order : {0, 1, 2}
+        side : {"right", "left"}
+            Which one-sided derivative at a breakpoint.
+
+        Returns
+        -------
+        (5,) or (n, 5) array
+            Poses (m, rad) or their derivatives per m of ``s``.
+        """
+        arr = np.asarray(s, dtype=float)
+        single = arr.ndim == 0
+        ss = np.atleast_1d(arr)
+        if order not in (0, 1, 2):
+            raise InvalidInputError(f"order = {order!r}: expected 0, 1 or 2")
+        if not np.isfinite(ss).all():
+            raise InvalidInputError(f"s: every value must be finite, got {ss[~np.isfinite(ss)][0]}")
+        span = 1e-12 * max(1.0, self.length)
+        if ss.min() < -span or ss.max() > self.length + span:
+            raise InvalidInputError(
+                f"s: values from {ss.min():.6g} to {ss.max():.6g} m leave the path interval "
+                f"[0, {self.length:.6g}] m")
+        idx = self.segment_index(ss, side)
+        d = self.T.shape[1]
+        y = np.empty((ss.shape[0], d))
+        for k in np.unique(idx):
+            sel = idx == k
+            y[sel] = self.segments[k].evaluate(ss[sel] - self.breakpoints[k], order)
+        out = y @ self.T.T
+        if order == 0:
+            out += self.c0 + ss[:, None] * self.c1
+        elif order == 1:
+            out += self.c1
+        return out[0] if single else out
+
+    def tip(self, s, order: int = 0, *, side: str = "right") -> np.ndarray:
+        """Tool tip position ``(x, y, z)`` (m) or its derivatives, shape (3,) or (n, 3)."""
+        return self(s, order, side=side)[..., :3]
+
+
+# --- construction -------------------------------------------------------------------------------
+
+
+def _check_rows(values, width: int, what: str, names) -> np.ndarray:
+    try:
+        arr = np.asarray(values, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise InvalidInputError(f"{what}: cannot convert to a float array ({err})") from None
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise InvalidInputError(f"{what}: expected shape (n, {width}) with columns {list(names)}, "
+                                f"got shape {arr.shape}")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        r, c = np.argwhere(bad)[0]
+        raise InvalidInputError(f"{what}: row {r}, {names[c]} = {arr[r, c]!r}: every value must "
+                                "be finite")
+    return arr
+
+
+def _positive(value: float, what: str, *, allow_zero: bool = False) -> float:
+    v = float(value)
+    if not math.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
+        limit = ">= 0" if allow_zero else "> 0"
+        raise InvalidInputError(f"{what} = {value!r}: must be finite and {limit}")
+    return v
+
+
+def blended_polyline(points: np.ndarray, radius: float):
+    r"""Segments of the polyline through ``points`` (n, d) with circular corner blends.
+
+    Each corner turning by :math:`\varphi` is replaced by the arc of radius ``radius`` tangent to
+    both legs, which cuts :math:`\delta = r\tan(\varphi/2)` from each leg. A leg shared by two
+    corners gives each at most half its length, an end leg its whole length; a corner that does
+    not fit gets a smaller radius (reported in the notes). Straight corners (turn below
+    ``GEOMETRIC_TOL``) need no blend; reversals (turn within ``REVERSAL_TOL`` of pi) and corners
+    with ``radius = 0`` stay sharp and become stops.
+
+    Returns
+    -------
+    segments : list of Line or Arc
+    stops : list of float
+        Arc-length positions of the sharp corners.
+    notes : list of str
+    """
+    legs = np.diff(points, axis=0)
+    lengths = np.linalg.norm(legs, axis=1)
+    dirs = legs / lengths[:, None]
+    n_legs = len(lengths)
+    turns = np.arccos(np.clip(np.einsum("ij,ij->i", dirs[:-1], dirs[1:]), -1.0, 1.0))
+    blended = (turns > GEOMETRIC_TOL) & (turns < math.pi - REVERSAL_TOL) & (radius > 0.0)
+    sharp = (turns >= math.pi - REVERSAL_TOL) | ((turns > GEOMETRIC_TOL) & (radius == 0.0))
+    cut = np.where(blended, radius * np.tan(np.where(blended, turns, 0.0) / 2.0), 0.0)
+    notes = []
+    # room on each leg: the whole leg at the path ends, half of it between two corners
+    room_in = lengths[:-1] * np.where(np.arange(1, n_legs) == 1, 1.0, 0.5)
+    room_out = lengths[1:] * np.where(np.arange(1, n_legs) == n_legs - 1, 1.0, 0.5)
+    room = np.minimum(room_in, room_out)
+    radii = np.full(turns.shape, float(radius))
+    too_big = blended & (cut > room * (1.0 + 1e-12))
+    for k in np.flatnonzero(too_big):
+        radii[k] = room[k] / math.tan(turns[k] / 2.0)
+        cut[k] = room[k]
+        notes.append(f"corner at waypoint {k + 1}: blend radius reduced from {radius:.6g} to "
+                     f"{radii[k]:.6g} (legs too short)")
+    segments, stops = [], []
+    s = 0.0
+    start = points[0]
+    for k in range(n_legs):
+        end = points[k + 1] - (cut[k] * dirs[k] if k < n_legs - 1 else 0.0)
+        if np.linalg.norm(end - start) > GEOMETRIC_TOL:
+            segments.append(Line(start, end))
+            s += segments[-1].length
+        if k == n_legs - 1:
+            break
+        if blended[k]:
+            d_in, d_out = dirs[k], dirs[k + 1]
+            normal = d_out - np.dot(d_in, d_out) * d_in
+            normal /= np.linalg.norm(normal)
+            segments.append(Arc(end + radii[k] * normal, -normal, d_in, float(radii[k]),
+                                float(turns[k])))
+            s += segments[-1].length
+            start = points[k + 1] + cut[k] * d_out
+        else:
+            if sharp[k]:
+                stops.append(s)
+            start = end
+    return segments, stops, notes
+
+
+def standard_cycle(centre=CYCLE_CENTRE, *, blend_radius: float = CYCLE_BLEND,
+                   half_width: float = CYCLE_HALF_WIDTH, rise: float = CYCLE_RISE,
+                   beta=(0.0, math.pi / 2), alpha: float = 0.0) -> ToolPath:
+    r"""The standard pick-and-place move A -> B (the 25/305/25 mm cycle, made exact).
+
+    From :math:`A = c - (w, 0, 0)` up ``rise``, across :math:`2w` along +x, down ``rise`` to
+    :math:`B = c + (w, 0, 0)`, the two corners blended by quarter circles of ``blend_radius``:
+    with the defaults vertical 12.5 mm, quarter arc, horizontal 280 mm, quarter arc, vertical
+    12.5 mm, length :math:`2(h - r) + 2(w - r) + \pi r` = 0.34427 m. The path parameter is the
+    tip's arc length; the swing stays at ``alpha`` and the roll goes from ``beta[0]`` to
+    ``beta[1]`` in proportion to the arc length. The return move B -> A is the same path run
+    backwards (same duration under symmetric limits).
+
+    Parameters
+    ----------
+    centre : (3,) array
+        Cycle centre ``c`` at the tool tip (m), default (0, 0, -0.85).
+    blend_radius : float
+        Corner radius (m), default 0.0125; 0 makes sharp corners (the path stops there).
+    half_width, rise : float
+        ``w`` = 0.1525 m and the rise 0.025 m.
+    beta : (2,) floats
+        Roll at A and at B (rad), default (0, pi/2).
+    alpha : float
+        Swing angle along the move (rad), default 0.
+    """
+    c = _check_rows(np.asarray(centre, dtype=float).reshape(1, -1) if np.ndim(centre) == 1
+                    else centre, 3, "centre", ("cx", "cy", "cz"))[0]
+    w = _positive(half_width, "half_width")
+    h = _positive(rise, "rise")
+    r = _positive(blend_radius, "blend_radius", allow_zero=True)
+    b = _check_rows(np.reshape(np.asarray(beta, dtype=float), (1, -1)), 2, "beta",
+                    ("beta_A", "beta_B"))[0]
+    a = _check_rows([[alpha]], 1, "alpha", ("alpha",))[0, 0]
+    up = np.array([0.0, 0.0, h])
+    across = np.array([w, 0.0, 0.0])
+    points = np.array([c - across, c - across + up, c + across + up, c + across])
+    if r > h or r > w:
+        raise InvalidInputError(f"blend_radius = {r!r} m: must be <= the rise {h} m and the half "
+                                f"width {w} m")
+    segments, stops, notes = blended_polyline(points, r)
+    length = sum(seg.length for seg in segments)
+    T = np.zeros((5, 3))
+    T[:3, :3] = np.eye(3)
+    return ToolPath(tuple(segments), T, np.array([0.0, 0.0, 0.0, a, b[0]]),
+                    np.array([0.0, 0.0, 0.0, 0.0, (b[1] - b[0]) / length]),
+                    tuple(stops), tuple(notes))
+
+
+def waypoint_path(poses, *, blend_radius: float = 0.01, angle_scale: float = 0.1) -> ToolPath:
+    r"""Straight moves through tool poses, corners blended by circular arcs.
+
+    The path lives in :math:`y = (x, y, z, \rho\alpha, \rho\beta)` (m), where the angle scale
+    :math:`\rho` (m/rad) says how much a wrist turn counts against a tip displacement; ``s`` is
+    the arc length in ``y``, so a pure wrist move has length :math:`\rho\,|\Delta(\alpha,
+    \beta)|`. Consecutive waypoints closer than ``GEOMETRIC_TOL`` in ``y`` are merged, each
+    corner is blended as in :func:`blended_polyline` (radius in m of ``y``).
+
+    Parameters
+    ----------
+    poses : (n, 5) array
+        Waypoints ``(x, y, z, alpha, beta)`` (m, rad), n >= 2.
+    blend_radius : float
+        Corner radius (m), >= 0; 0 gives sharp corners where the motion stops.
+    angle_scale : float
+        :math:`\rho` (m/rad), > 0.
+
+    Raises
+    ------
+    InvalidInputError
+        Non-finite values (row and column named), fewer than two distinct waypoints (a
+        zero-length path), negative radius or non-positive scale.
+    """
+    rows = _check_rows(poses, 5, "waypoints", POSE_NAMES)
+    r = _positive(blend_radius, "blend_radius", allow_zero=True)
+    rho = _positive(angle_scale, "angle_scale")
+    scale = np.array([1.0, 1.0, 1.0, rho, rho])
+    y = rows * scale
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(y, axis=0), axis=1) > GEOMETRIC_TOL])
+    notes = []
+    if not keep.all():
+        notes.append(f"dropped {int((~keep).sum())} duplicate waypoint(s): rows "
+                     f"{np.flatnonzero(~keep).tolist()}")
+    y = y[keep]
+    if y.shape[0] < 2:
+        raise InvalidInputError(
+            f"waypoints: {rows.shape[0]} row(s) with no two distinct poses (closer than "
+            f"{GEOMETRIC_TOL} m): the path has zero length")
+    segments, stops, corner_notes = blended_polyline(y, r)
+    return ToolPath(tuple(segments), np.diag(1.0 / scale), np.zeros(5), np.zeros(5),
+                    tuple(stops), tuple(notes + corner_notes))
+
+
+def line(start, end, *, angle_scale: float = 0.1) -> ToolPath:
+    """Straight move between two tool poses (m, rad); see :func:`waypoint_path`."""
+    return waypoint_path(np.vstack([np.ravel(start), np.ravel(end)]), blend_radius=0.0,
+                         angle_scale=angle_scale)
+
+
+def arc(centre, start, axis, angle: float, *, alpha: float = 0.0, beta=(0.0, 0.0)) -> ToolPath:
+    r"""Tool tip on a circular arc: ``start`` turned about ``axis`` through ``centre`` by ``angle``.
+
+    Parameters
+    ----------
+    centre, start, axis : (3,) arrays
+        Arc centre and start tip (m); rotation axis (normalised here, right-handed).
+    angle : float
+        Turn (rad), > 0.
+    alpha : float
+        Constant swing (rad).
+    beta : (2,) floats
+        Roll at the start and at the end (rad), linear in arc length.
+    """
+    c, p0, k = (_check_rows(np.reshape(np.asarray(v, dtype=float), (1, -1)), 3, name,
+                            ("x", "y", "z"))[0]
+                for v, name in ((centre, "centre"), (start, "start"), (axis, "axis")))
+    phi = _positive(angle, "angle")
+    radial = p0 - c
+    radius = float(np.linalg.norm(radial))
+    knorm = float(np.linalg.norm(k))
+    if radius <= GEOMETRIC_TOL or knorm <= GEOMETRIC_TOL:
+        raise InvalidInputError(f"arc: radius {radius:.3g} m and axis norm {knorm:.3g} must "
+                                f"exceed {GEOMETRIC_TOL}")
+    k = k / knorm
+    if abs(np.dot(radial, k)) > 1e-9 * radius:
+        raise InvalidInputError("arc: start - centre must be orthogonal to the axis "
+                                f"(dot = {np.dot(radial, k):.3g} m)")
+    e1 = radial / radius
+    seg = Arc(c, e1, np.cross(k, e1), radius, phi)
+    T = np.zeros((5, 3))
+    T[:3, :3] = np.eye(3)
+    b = np.asarray(beta, dtype=float)
+    return ToolPath((seg,), T, np.array([0.0, 0.0, 0.0, float(alpha), b[0]]),
+                    np.array([0.0, 0.0, 0.0, 0.0, (b[1] - b[0]) / seg.length]))
+
+
+# --- joint space ----------------------------------------------------------------------------------
+
+
+def _ik_derivatives(robot: Robot) -> ca.Function:
+    """CasADi ``(X, X', X'') -> (q, q', q'')`` by forward AD of the closed-form IK, built once."""
+    X, dX, ddX = (ca.SX.sym(n, 5) for n in ("X", "dX", "ddX"))
+    q = robot.symbolic.ik(X)
+    dq = ca.jtimes(q, X, dX)
+    ddq = ca.jtimes(dq, X, dX) + ca.jtimes(q, X, ddX)
+    return ca.Function("ik_path", [X, dX, ddX], [q, dq, ddq])
+
+
+class JointPath:
+    r"""A tool path seen in joint space: :math:`q(s)`, :math:`q'(s)`, :math:`q''(s)` exactly.
+
+    Parameters
+    ----------
+    robot : Robot
+    tool_path : ToolPath
+
+    Raises
+    ------
+    InfeasibleError
+        When a pose of the path is outside the workspace: ``where`` is the first failing ``s``
+        (sampled every ``WORKSPACE_CHECK_STEP`` m and at every breakpoint), ``which`` names the arm
+        and the condition.
+    """
+
+    def __init__(self, robot: Robot, tool_path: ToolPath):
+        if not isinstance(robot, Robot):
+            raise InvalidInputError(f"robot: expected a Robot, got {type(robot).__name__}")
+        if not isinstance(tool_path, ToolPath):
+            raise InvalidInputError(f"tool_path: expected a ToolPath, got "
+                                    f"{type(tool_path).__name__}")
+        self.robot = robot
+        self.tool_path = tool_path
+        self._function = _ik_derivatives(robot)
+        n = max(2, math.ceil(tool_path.length / WORKSPACE_CHECK_STEP) + 1)
+        self.check_workspace(np.union1d(np.linspace(0.0, tool_path.length, n),
+                                        tool_path.breakpoints))
+
+    @property
+    def length(self) -> float:
+        return self.tool_path.length
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        return self.tool_path.breakpoints
+
+    @property
+    def stops(self) -> tuple[float, ...]:
+        return self.tool_path.stops
+
+    def check_workspace(self, s: np.ndarray) -> None:
+        """Raise :class:`InfeasibleError` at the first ``s`` whose pose is unreachable."""
+        verdict = self.robot.reachability(self.tool_path(s))
+        if not verdict.reachable.all():
+            r = int(np.argmin(verdict.reachable))
+            which = f"workspace ({verdict.describe(r)})"
+            pose = ", ".join(f"{n}={v:.6g}" for n, v in zip(POSE_NAMES, self.tool_path(s[r]),
+                                                             strict=True))
+            raise InfeasibleError(f"path leaves the workspace at s = {s[r]:.6g} m of "
+                                  f"{self.length:.6g} m ({pose}): {which}", where=float(s[r]),
+                                  which=which, index=r)
+
+    def evaluate(self, s, *, side: str = "right") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q, q', q'')`` at ``s`` (n,), each (n, 5): rad, rad/m, rad/m².
+
+        One vectorised CasADi call for all ``s``; ``side`` picks the one-sided derivatives at
+        breakpoints.
+        """
+        ss = np.atleast_1d(np.asarray(s, dtype=float))
+        X, dX, ddX = (self.tool_path(ss, k, side=side) for k in (0, 1, 2))
+        f = self._function.map(ss.shape[0])
+        q, dq, ddq = (np.asarray(v).T for v in f(X.T, dX.T, ddX.T))
+        return q, dq, ddq
+
+    def __call__(self, s, order: int = 0, *, side: str = "right") -> np.ndarray:
+        """``q`` (order 0), ``q'`` (1) or ``q''`` (2) at ``s``, shape (5,) or (n, 5)."""
+        if order not in (0, 1, 2):
+            raise InvalidInputError(f"order = {order!r}: expected 0, 1 or 2")
+        out = self.evaluate(s, side=side)[order]
+        return out[0] if np.ndim(s) == 0 else out
