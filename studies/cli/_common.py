@@ -183,7 +183,7 @@ def read_csv_table(path: Path, names: Sequence[str], units: Units) -> np.ndarray
     """
     try:
         text = path.read_text(encoding="utf-8-sig")
-        reader = csv.reader(io.StringIO(text))
+        reader = csv.reader(io.StringIO(text), strict=True)
         lines = [(reader.line_num, fields) for fields in reader if any(f.strip() for f in fields)]
     except UnicodeDecodeError as err:
         raise CliError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
