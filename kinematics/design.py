@@ -291,21 +291,21 @@ class Design:
             raise DesignError(f"{source}: [limits] cone = {lim.cone!r} rad must be < pi/2")
         # The forward kinematics orients the three-sphere intersection by the triangle of the
         # virtual elbows, which stays counter-clockwise only while R - r + L1 cos(theta) > 0.
-        worst_cos = min(math.cos(lim.theta_min), math.cos(lim.theta_max))
-        if geo.delta_offset + geo.L1 * worst_cos <= 0:
+        # cos(theta) is smallest at an end of the range (which lies inside (-pi/2, pi)).
+        lowest = geo.delta_offset + geo.L1 * min(math.cos(lim.theta_min), math.cos(lim.theta_max))
+        if lowest <= 0:
             raise DesignError(
                 f"{source}: [geometry] R - r = {geo.delta_offset!r} m with L1 = {geo.L1!r} m: "
                 f"R - r + L1*cos(theta) must stay > 0 over the drive range")
         # Some pose is reachable iff the symmetric posture theta1 = theta2 = theta3 = t assembles
-        # for some t in range: the platform is then on the axis, the cone is met, and no other
-        # posture brings all three virtual elbows closer to one point (see docs/conventions.md).
-        best_cos = 1.0 if lim.theta_min <= 0 <= lim.theta_max else max(
-            math.cos(lim.theta_min), math.cos(lim.theta_max))
-        if geo.delta_offset + geo.L1 * best_cos >= geo.L2:
+        # for some t in range (L2 > R - r + L1 cos t): the platform is then on the axis, the cone
+        # is met, and no other posture brings all three virtual elbows closer to one point (the
+        # smallest circle around them has at least the radius of the smallest R - r + L1 cos t).
+        if lowest >= geo.L2:
             raise DesignError(
                 f"{source}: [geometry] L2 = {geo.L2!r} m is too short: it must exceed "
-                f"R - r + L1*cos(theta) = {geo.delta_offset + geo.L1 * best_cos!r} m for some "
-                f"drive angle in range, else no pose is reachable")
+                f"R - r + L1*cos(theta) = {lowest!r} m for some drive angle in range, else no "
+                f"pose is reachable")
 
     # --- output -------------------------------------------------------------------------------
 

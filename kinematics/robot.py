@@ -17,6 +17,7 @@ import numpy as np
 
 from . import _ops as op
 from . import delta, wrist
+from .constants import LIMIT_TOLERANCE
 from .design import JOINT_NAMES, Design
 from .errors import InvalidInputError, UnreachablePoseError
 
@@ -108,7 +109,7 @@ def _as_rows(values, width: int, what: str, names: tuple[str, ...]) -> tuple[np.
     if bad.any():
         r, c = np.argwhere(bad)[0]
         raise InvalidInputError(
-            f"{what}: row {r}, {names[c]} = {rows[r, c]!r}: every value must be finite "
+            f"{what}: row {r}, {names[c]} = {float(rows[r, c])!r}: every value must be finite "
             f"({int(bad.sum())} non-finite value(s) in all)")
     return rows, single
 
@@ -209,8 +210,8 @@ class Robot:
 
     def _pose_reachability(self, rows, elbow_out):
         cols = tuple(rows.T)
-        p = self._platform_of_pose(cols)
-        with np.errstate(invalid="ignore"):
+        with np.errstate(all="ignore"):  # huge or unreachable rows become NaN margins
+            p = self._platform_of_pose(cols)
             solved = self._thetas_of_platform(p, elbow_out)
             thetas = tuple(s[0] for s in solved)
             margins, labels = self._margins(p, thetas, tuple(s[1] for s in solved), cols[3])
@@ -273,7 +274,7 @@ class Robot:
         """
         rows, single = _as_rows(joints, 5, "joints", JOINT_NAMES)
         verdict, p = self._joint_reachability(rows, _branch_flag(branch))
-        with np.errstate(invalid="ignore"):
+        with np.errstate(all="ignore"):
             tip = wrist.tool_tip(p, rows[:, 3], self._L3, self._tool_length)
         poses = np.column_stack([*tip, rows[:, 3], rows[:, 4]])
         return self._finish(poses, verdict, single, strict, rows, "joints", JOINT_NAMES)
@@ -284,17 +285,17 @@ class Robot:
         return self._joint_reachability(rows, _branch_flag(branch))[0]
 
     def _joint_reachability(self, rows, elbow_out):
-        thetas = (rows[:, 0], rows[:, 1], rows[:, 2])
-        trig = [(np.cos(t), np.sin(t)) for t in thetas]
-        centres = [delta.virtual_elbow_trig(ct, st, i, self._offset, self._L1)
-                   for i, (ct, st) in enumerate(trig)]
-        with np.errstate(invalid="ignore"):
+        with np.errstate(all="ignore"):  # huge or non-assembling rows become NaN margins
+            thetas = (rows[:, 0], rows[:, 1], rows[:, 2])
+            trig = [(np.cos(t), np.sin(t)) for t in thetas]
+            centres = [delta.virtual_elbow_trig(ct, st, i, self._offset, self._L1)
+                       for i, (ct, st) in enumerate(trig)]
             p, disc = delta.trilaterate(*centres, self._L2)
-        # an assembled delta closes every arm's loop: the IK ratios are within [-1, 1]
-        margins, labels = self._margins(p, thetas, (0.0, 0.0, 0.0), rows[:, 3])
-        sign = 1.0 if elbow_out else -1.0
-        branch = [sign * delta.branch_indicator_trig(p, ct, st, i, self._offset, self._L1)
-                  for i, (ct, st) in enumerate(trig)]
+            # an assembled delta closes every arm's loop: the IK ratios are within [-1, 1]
+            margins, labels = self._margins(p, thetas, (0.0, 0.0, 0.0), rows[:, 3])
+            sign = 1.0 if elbow_out else -1.0
+            branch = [sign * delta.branch_indicator_trig(p, ct, st, i, self._offset, self._L1)
+                      for i, (ct, st) in enumerate(trig)]
         # the delta assembles as a whole or not at all: check it before the per-arm conditions
         margins = [disc / self._L2**2, *margins, *branch]
         labels = [(0, Reason.ASSEMBLY), *labels, *((i + 1, Reason.BRANCH) for i in range(3))]
@@ -309,14 +310,14 @@ class Robot:
         n = np.broadcast_shapes(*(np.shape(m) for m in margins))[0]
         reachable = np.ones(n, dtype=bool)
         for m in margins:
-            reachable &= m >= 0.0
+            reachable &= m >= -LIMIT_TOLERANCE
         reason = np.zeros(n, dtype=np.int64)
         arm = np.zeros(n, dtype=np.int64)
         excess = np.zeros(n)
         failed = np.flatnonzero(~reachable)
         if failed.size:
             sub = np.stack([np.broadcast_to(m, (n,))[failed] for m in margins], axis=1)
-            first = np.argmax(~(sub >= 0.0), axis=1)
+            first = np.argmax(~(sub >= -LIMIT_TOLERANCE), axis=1)
             arm[failed] = np.array([a for a, _ in labels])[first]
             reason[failed] = np.array([int(r) for _, r in labels])[first]
             chosen = sub[np.arange(failed.size), first]
@@ -345,7 +346,7 @@ class Robot:
         Only the assembly is checked here, not the limits: use :meth:`ik` for poses.
         """
         rows, single = _as_rows(platform, 3, "platform", PLATFORM_NAMES)
-        with np.errstate(invalid="ignore"):
+        with np.errstate(all="ignore"):
             thetas = self._thetas_of_platform(tuple(rows.T), _branch_flag(branch))
         out = np.column_stack([t[0] for t in thetas])
         return out[0] if single else out
@@ -356,7 +357,7 @@ class Robot:
         Only the assembly is checked here (NaN where the forearms cannot meet).
         """
         rows, single = _as_rows(thetas, 3, "thetas", JOINT_NAMES[:3])
-        with np.errstate(invalid="ignore"):
+        with np.errstate(all="ignore"):
             p, _ = delta.platform_fk(*rows.T, self._offset, self._L1, self._L2)
         out = np.column_stack(p)
         return out[0] if single else out
@@ -364,7 +365,7 @@ class Robot:
     def _platform_state(self, joints):
         rows, single = _as_rows(joints, 5, "joints", JOINT_NAMES)
         thetas = (rows[:, 0], rows[:, 1], rows[:, 2])
-        with np.errstate(invalid="ignore"):
+        with np.errstate(all="ignore"):
             p, _ = delta.platform_fk(*thetas, self._offset, self._L1, self._L2)
         return rows, single, p, thetas
 

@@ -93,9 +93,9 @@ def test_broken_values_are_named(design, table, key, value, message):
 
 
 def test_geometry_with_no_reachable_pose(design):
-    # L2 shorter than R - r + L1 at theta = 0: no posture assembles
-    with pytest.raises(DesignError, match=r"L2 = 0\.3 m is too short"):
-        Design.from_dict(_broken(design, "geometry", "L2", 0.3))
+    # L2 shorter than R - r + L1 cos(theta) at the range's end theta = 90 deg: nothing assembles
+    with pytest.raises(DesignError, match=r"L2 = 0\.04 m is too short"):
+        Design.from_dict(_broken(design, "geometry", "L2", 0.04))
 
 
 def test_geometry_that_flips_the_virtual_elbow_triangle(design):
