@@ -14,8 +14,7 @@ import time
 import numpy as np
 from scipy.optimize import root
 
-from hybrid5.kinematics import Design, Robot
-from hybrid5.kinematics import delta, wrist
+from hybrid5.kinematics import Design, Robot, delta, wrist
 
 
 def reachable_sample(robot: Robot, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
