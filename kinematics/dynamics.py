@@ -386,7 +386,7 @@ class Dynamics:
         """
         rows, single = self._joints(q)
         flat = np.asarray(self.symbolic.mass_matrix.call([ca.DM(rows.T)])[0])
-        mats = flat.reshape(5, rows.shape[0], 5, order="F").transpose(1, 0, 2)
+        mats = flat.reshape(5, rows.shape[0], 5).transpose(1, 0, 2)  # [M_1 M_2 ...] side by side
         return mats[0] if single else mats
 
     def gravity_torques(self, q) -> np.ndarray:
