@@ -426,3 +426,50 @@ def test_highest_tip_on_axis_bisection_matches_closed_form():
     assert low == pytest.approx(highest_axis_tip_closed_form(), abs=1e-12)
     above = ROBOT.reachability([0, 0, high + 1e-9, 0, 0])
     assert above.reason[0] == Reason.DRIVE_MIN
+
+
+# --- the seed's dynamics section: Euler-angle matrices -----------------------------------------
+
+
+def euler_zxz(psi, theta, phi):
+    return rot_z(psi) @ rot_x(theta) @ rot_z(phi)
+
+
+def test_seed_eq16_is_zxz_euler_with_entry_12_fixed():
+    """Eq. (16) is Rz(psi)Rx(theta)Rz(phi) once its (1, 2) entry reads -c(psi)s(phi)."""
+    for psi, theta, phi in np.random.default_rng(14).uniform(-3, 3, (20, 3)):
+        cps, sps, cth, sth, cph, sph = (np.cos(psi), np.sin(psi), np.cos(theta), np.sin(theta),
+                                        np.cos(phi), np.sin(phi))
+        printed = np.array([
+            [cps * cph - sps * cth * sph, -cps * sps - sps * cth * cph, sps * sth],
+            [sps * cph + cps * cth * sph, -sps * sph + cps * cth * cph, -cps * sth],
+            [sth * sph, sth * cph, cth]])
+        fixed = printed.copy()
+        fixed[0, 1] = -cps * sph - sps * cth * cph
+        np.testing.assert_allclose(fixed, euler_zxz(psi, theta, phi), atol=1e-15)
+        assert np.abs(printed[0, 1] - fixed[0, 1]) > 1e-6
+
+
+def test_seed_eq17_is_not_the_euler_rate_matrix():
+    """Body angular velocity of ZXZ angles is B(theta, phi) rates; eq. (17) garbles columns 2, 3."""
+    angles, rates = ca.SX.sym("e", 3), ca.SX.sym("de", 3)
+    c, s = ca.cos, ca.sin
+
+    def rz(t):
+        return ca.vertcat(ca.horzcat(c(t), -s(t), 0), ca.horzcat(s(t), c(t), 0), ca.horzcat(0, 0, 1))
+
+    def rx(t):
+        return ca.vertcat(ca.horzcat(1, 0, 0), ca.horzcat(0, c(t), -s(t)), ca.horzcat(0, s(t), c(t)))
+
+    rot = rz(angles[0]) @ rx(angles[1]) @ rz(angles[2])
+    spin = rot.T @ ca.reshape(ca.jtimes(ca.vec(rot), angles, rates), 3, 3)
+    omega = ca.Function("w", [angles, rates], [ca.vertcat(spin[2, 1], spin[0, 2], spin[1, 0])])
+    rng = np.random.default_rng(15)
+    for (psi, theta, phi), dot in zip(rng.uniform(-3, 3, (20, 3)), rng.uniform(-2, 2, (20, 3)),
+                                      strict=True):
+        st_, ct_, sp, cp = np.sin(theta), np.cos(theta), np.sin(phi), np.cos(phi)
+        rate_matrix = np.array([[st_ * sp, cp, 0.0], [st_ * cp, -sp, 0.0], [ct_, 0.0, 1.0]])
+        printed = np.array([[st_ * sp, 0.0, ct_], [st_ * cp, 0.0, -st_], [ct_, 1.0, 0.0]])
+        body = np.array(omega([psi, theta, phi], dot)).ravel()
+        np.testing.assert_allclose(rate_matrix @ dot, body, atol=1e-14)
+        assert np.abs(printed @ dot - body).max() > 1e-6
