@@ -52,8 +52,9 @@ class _Problem:
     """One direction of the kinematics: what goes in, what comes out, which Robot methods."""
 
     command: str
-    in_what: str
-    out_what: str
+    in_what: str  #: JSON key of the input vector
+    out_what: str  #: JSON key of the output vector
+    noun: str  #: the input vector in messages
     in_names: tuple[str, ...]
     out_names: tuple[str, ...]
     labels: tuple[str, ...]  #: the positional arguments' metavars
@@ -66,11 +67,11 @@ class _Problem:
 
 
 _IK = _Problem(
-    "ik", "pose", "joints", POSE_NAMES, JOINT_NAMES, ("X", "Y", "Z", "ALPHA", "BETA"),
+    "ik", "pose", "joints", "pose", POSE_NAMES, JOINT_NAMES, ("X", "Y", "Z", "ALPHA", "BETA"),
     lambda robot, rows, branch: (robot.ik(rows, branch=branch),
                                  robot.reachability(rows, branch=branch)))
 _FK = _Problem(
-    "fk", "joints", "pose", JOINT_NAMES, POSE_NAMES, ("T1", "T2", "T3", "ALPHA", "BETA"),
+    "fk", "joints", "pose", "joint vector", JOINT_NAMES, POSE_NAMES, ("T1", "T2", "T3", "ALPHA", "BETA"),
     lambda robot, rows, branch: (robot.fk(rows, branch=branch),
                                  robot.joint_reachability(rows, branch=branch)))
 
@@ -124,7 +125,7 @@ def _report_single(problem, robot, units, shown, out_shown, verdict, as_json) ->
     values = ", ".join(f"{n}={v:.6g} {units.unit(COLUMN_KINDS[n])}"
                        for n, v in zip(problem.in_names, shown, strict=True))
     reason = Reason(int(verdict.reason[0])).name
-    typer.echo(f"hybrid5 {problem.command}: {problem.in_what} ({values}) is unreachable: "
+    typer.echo(f"hybrid5 {problem.command}: {problem.noun} ({values}) is unreachable: "
                f"{verdict.describe(0)} [{reason}]", err=True)
     return EXIT_UNREACHABLE
 
@@ -250,7 +251,7 @@ def _epilog(problem: _Problem, example: str) -> str:
     inputs = ", ".join(problem.in_names)
     outputs = " ".join([*problem.in_names, *(problem.out_names[j] for j in problem.new_columns)])
     return (
-        f"Batch (--in FILE): a CSV file of {problem.in_what} with a header naming the columns "
+        f"Batch (--in FILE): a CSV file of {problem.noun}s with a header naming the columns "
         f"{inputs}, each bare or with the unit the flags select ({example}), in any order; other "
         f"columns are ignored. The output has one line per input line, in order, with the "
         f"columns {outputs} (named with their units) and {' '.join(STATUS_COLUMNS)}; unreachable "
