@@ -391,3 +391,57 @@ def test_units_reject_unknown_kind():
     with pytest.raises(ValueError, match="unknown kind 'time'"):
         common.Units().unit("time")
 
+
+
+# --- docs/cli.md is a test ---------------------------------------------------------------------
+
+CLI_DOC = Path(__file__).resolve().parents[1] / "docs" / "cli.md"
+
+
+def console_sessions(text: str) -> list[list[tuple[str, list[str]]]]:
+    """The ```console blocks of a markdown file as lists of (command, expected output lines)."""
+    sessions, block = [], None
+    for line in text.splitlines():
+        if line.startswith("```console"):
+            block = []
+        elif line.startswith("```") and block is not None:
+            sessions.append(block)
+            block = None
+        elif block is not None:
+            if line.startswith("$ "):
+                block.append((line[2:], []))
+            else:
+                block[-1][1].append(line)
+    return sessions
+
+
+@pytest.mark.skipif(not CLI_DOC.is_file(), reason="docs/ not present (installed package)")
+def test_cli_doc_examples_are_true(runner, tmp_path, monkeypatch):
+    """Every ``$ hybrid5 ...`` line of docs/cli.md prints what the page says; ``cat`` of a file
+    that does not exist yet creates it, of one that does checks it; ``echo $?`` checks the exit
+    code; ``ls`` of a missing file checks that it is missing."""
+    monkeypatch.chdir(tmp_path)
+    sessions = console_sessions(CLI_DOC.read_text())
+    commands = [c for s in sessions for c, _ in s if c.startswith("hybrid5 ")]
+    assert len(commands) >= 10
+    for session in sessions:
+        code = None
+        for command, expected in session:
+            words = command.split()
+            if words[0] == "hybrid5":
+                result = runner.invoke(app, words[1:], catch_exceptions=False)
+                code = result.exit_code
+                assert result.output.splitlines() == expected, command
+            elif words[0] == "cat":
+                path = tmp_path / words[1]
+                if path.exists():
+                    assert path.read_text().splitlines() == expected, command
+                else:
+                    path.write_text("\n".join(expected) + "\n")
+            elif command == "echo $?":
+                assert expected == [str(code)], command
+            elif words[0] == "ls":
+                assert "No such file" in expected[0]
+                assert not (tmp_path / words[1]).exists(), command
+            else:
+                raise AssertionError(f"docs/cli.md: unknown command in an example: {command}")
