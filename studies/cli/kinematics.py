@@ -67,13 +67,15 @@ class _Problem:
 
 
 _IK = _Problem(
-    "ik", "pose", "joints", "pose", POSE_NAMES, JOINT_NAMES, ("X", "Y", "Z", "ALPHA", "BETA"),
-    lambda robot, rows, branch: (robot.ik(rows, branch=branch),
-                                 robot.reachability(rows, branch=branch)))
+    command="ik", in_what="pose", out_what="joints", noun="pose",
+    in_names=POSE_NAMES, out_names=JOINT_NAMES, labels=("X", "Y", "Z", "ALPHA", "BETA"),
+    solve=lambda robot, rows, branch: (robot.ik(rows, branch=branch),
+                                       robot.reachability(rows, branch=branch)))
 _FK = _Problem(
-    "fk", "joints", "pose", "joint vector", JOINT_NAMES, POSE_NAMES, ("T1", "T2", "T3", "ALPHA", "BETA"),
-    lambda robot, rows, branch: (robot.fk(rows, branch=branch),
-                                 robot.joint_reachability(rows, branch=branch)))
+    command="fk", in_what="joints", out_what="pose", noun="joint vector",
+    in_names=JOINT_NAMES, out_names=POSE_NAMES, labels=("T1", "T2", "T3", "ALPHA", "BETA"),
+    solve=lambda robot, rows, branch: (robot.fk(rows, branch=branch),
+                                       robot.joint_reachability(rows, branch=branch)))
 
 
 def _kinds(names) -> list[str]:
