@@ -27,16 +27,16 @@ def test_time_law_derivatives():
 
 def test_cycle_states_follow_the_cycle():
     robot = Robot(Design.load("wu2017"))
-    t, q, qd, _ = cycle_states(robot, 0.3, 201)
+    t, q, qd, _ = cycle_states(robot, 0.3, 801)
     tips = robot.fk(q)
     np.testing.assert_allclose(tips[0, :3], [-0.1525, 0.0, -0.85], atol=1e-12)
-    np.testing.assert_allclose(tips[200, :3], [0.1525, 0.0, -0.85], atol=1e-12)
+    np.testing.assert_allclose(tips[800, :3], [0.1525, 0.0, -0.85], atol=1e-12)
     np.testing.assert_allclose(tips[-1, :3], tips[0, :3], atol=1e-12)
     assert tips[:, 2].max() == pytest.approx(-0.825, abs=1e-9)  # the 25 mm rise
-    np.testing.assert_allclose(qd[[0, 200, -1]], 0.0, atol=1e-12)  # rest at A, B, A
-    # the rates integrate to the joints (trapezoid rule, error ~ h^2 |qdd| T / 12 ~ 2e-5 rad)
-    integral = cumulative_trapezoid(qd[:201], t[:201], axis=0, initial=0.0)
-    np.testing.assert_allclose(q[:201] - q[0], integral, rtol=0, atol=1e-4)
+    np.testing.assert_allclose(qd[[0, 800, -1]], 0.0, atol=1e-12)  # rest at A, B, A
+    # the rates integrate to the joints (trapezoid rule, error ~ h^2 |qdd'| T / 12 < 1e-5 rad)
+    integral = cumulative_trapezoid(qd[:801], t[:801], axis=0, initial=0.0)
+    np.testing.assert_allclose(q[:801] - q[0], integral, rtol=0, atol=1e-4)
 
 
 def test_study_numbers(study):
