@@ -219,7 +219,7 @@ def _check_rows(values, width: int, what: str, names) -> np.ndarray:
     bad = ~np.isfinite(arr)
     if bad.any():
         r, c = np.argwhere(bad)[0]
-        raise InvalidInputError(f"{what}: row {r}, {names[c]} = {arr[r, c]!r}: every value must "
+        raise InvalidInputError(f"{what}: row {r}, {names[c]} = {float(arr[r, c])}: every value must "
                                 "be finite")
     return arr
 
