@@ -94,7 +94,8 @@ def link_transform(a, alpha, d, theta):
         \end{pmatrix}
 
     (Craig, eq. 3.6). The seed's eq. (1) prints :math:`c\theta_i c\alpha_{i-1}` at (3, 2), which
-    is not orthogonal to the other columns; :math:`c\theta_i s\alpha_{i-1}` is right.
+    makes the matrix no rotation (at a twist of 90° its third row is
+    :math:`(s\theta_i, 0, 0)`); :math:`c\theta_i s\alpha_{i-1}` is right.
 
     Parameters
     ----------
@@ -125,14 +126,14 @@ def _check_value(what: str, value: Any) -> Any:
 
 @dataclass(frozen=True)
 class DHRow:
-    """One row of a modified D-H table.
+    r"""One row of a modified D-H table.
 
     Attributes
     ----------
     a : float
         :math:`a_{i-1}`, distance along :math:`x_{i-1}` (m).
     alpha : float
-        :math:`\\alpha_{i-1}`, twist about :math:`x_{i-1}` (rad).
+        :math:`\alpha_{i-1}`, twist about :math:`x_{i-1}` (rad).
     d : float
         :math:`d_i`, offset along :math:`z_i` (m).
     theta : float
@@ -220,7 +221,7 @@ class DHChain:
         return out
 
     def transforms(self, q) -> np.ndarray:
-        """Pose of every frame 1..n in the reference frame.
+        r"""Pose of every frame 1..n in the reference frame.
 
         Parameters
         ----------
@@ -231,7 +232,7 @@ class DHChain:
         -------
         (n, 4, 4) or (N, n, 4, 4) array
             ``out[..., k, :, :]`` is the pose of frame ``k + 1``
-            (:math:`T_\\text{base}\\,{}^0T_1 \\cdots {}^{k}T_{k+1}`).
+            (:math:`T_\text{base}\,{}^0T_1 \cdots {}^{k}T_{k+1}`).
 
         Raises
         ------
