@@ -364,3 +364,39 @@ def test_bad_input(robot, dyn):
     data["body"]["arm_mass"] = -0.6
     with pytest.raises(DesignError, match=r"arm_mass = -0.6: must be > 0"):
         Design.from_dict(data)
+
+
+def test_cli_torques_and_mjcf(robot, dyn, tmp_path):
+    import mujoco
+    from typer.testing import CliRunner
+
+    from hybrid5.studies.cli import app
+    from hybrid5.studies.cli.dynamics import TORQUE_COLUMNS, TRAJECTORY_COLUMNS
+
+    q, qd, qdd = random_states(robot, 4, seed=13)
+    rows = np.hstack([np.arange(4.0)[:, None] * 0.01, q, qd, qdd])
+    src = tmp_path / "traj.csv"
+    src.write_text(",".join(TRAJECTORY_COLUMNS) + "\n"
+                   + "".join(",".join(repr(float(v)) for v in r) + "\n" for r in rows))
+    out = tmp_path / "tau.csv"
+    runner = CliRunner()
+    res = runner.invoke(app, ["torques", "--in", str(src), "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    table = np.genfromtxt(out, delimiter=",", names=True)
+    assert table.dtype.names == (*TRAJECTORY_COLUMNS, *TORQUE_COLUMNS)
+    tau = np.column_stack([table[c] for c in TORQUE_COLUMNS])
+    np.testing.assert_allclose(tau, dyn.inverse_dynamics(q, qd, qdd), rtol=1e-15)
+    rows[2, 1] = 2.0  # theta1 beyond theta_max
+    src.write_text(",".join(TRAJECTORY_COLUMNS) + "\n"
+                   + "".join(",".join(repr(float(v)) for v in r) + "\n" for r in rows))
+    res = runner.invoke(app, ["torques", "--in", str(src), "--out", str(tmp_path / "no.csv")])
+    assert res.exit_code == 3
+    assert not (tmp_path / "no.csv").exists()
+    src.write_text("t,q1\n0,0\n")
+    res = runner.invoke(app, ["torques", "--in", str(src), "--out", str(out)])
+    assert res.exit_code == 2
+    assert "missing column(s) ['q2'" in res.output
+    xml = tmp_path / "robot.xml"
+    res = runner.invoke(app, ["mjcf", "--design", "wu2017", "--out", str(xml)])
+    assert res.exit_code == 0, res.output
+    assert mujoco.MjModel.from_xml_path(str(xml)).nu == 5
