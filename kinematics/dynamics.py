@@ -260,7 +260,7 @@ def _compiled(function: ca.Function, jit: bool) -> ca.Function:
             {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"]}})
     except RuntimeError as err:
         warnings.warn(f"CasADi JIT compilation of {function.name()!r} failed ({err}); using the "
-                      f"interpreted function (same results, about 7x slower)", RuntimeWarning,
+                      f"interpreted function (same results, about 15x slower)", RuntimeWarning,
                       stacklevel=3)
         return function
 
@@ -279,7 +279,7 @@ class Dynamics:
     jit : bool
         Compile the hot functions (inverse dynamics, path coefficients, task form) with the
         system C compiler through CasADi's JIT, once per object (about a second). Results are
-        identical; without it the interpreted CasADi graph is about 7 times slower.
+        identical; without it the interpreted CasADi graph is about 15 times slower.
 
     Notes
     -----
