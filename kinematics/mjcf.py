@@ -32,6 +32,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -249,8 +250,6 @@ class MujocoModel:
 
     def save(self, path):
         """Write the MJCF text to ``path``; return the path."""
-        from pathlib import Path
-
         path = Path(path)
         path.write_text(self.xml)
         return path
