@@ -33,6 +33,8 @@ compiler (CasADi JIT) so that a batch of :math:`10^5` states takes a fraction of
 
 from __future__ import annotations
 
+import os
+import tempfile
 import warnings
 from dataclasses import dataclass
 from functools import cached_property
@@ -257,7 +259,9 @@ def _compiled(function: ca.Function, jit: bool) -> ca.Function:
         return ca.Function(
             function.name() + "_jit", function.sx_in(), function.call(function.sx_in()),
             function.name_in(), function.name_out(),
-            {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"]}})
+            {"jit": True, "compiler": "shell",
+             # sources and objects in the temp folder (removed after loading), not the cwd
+             "jit_options": {"flags": ["-O1"], "directory": tempfile.gettempdir() + os.sep}})
     except RuntimeError as err:
         warnings.warn(f"CasADi JIT compilation of {function.name()!r} failed ({err}); using the "
                       f"interpreted function (same results, about 15x slower)", RuntimeWarning,
