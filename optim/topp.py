@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import csv
 import json
+import logging
 import math
 import time
 import warnings
@@ -61,6 +62,7 @@ __all__ = [
     "PathConstraints",
     "ToppResult",
     "TrajectorySamples",
+    "clean_grid",
     "make_grid",
     "path_constraints",
     "plot_phase_plane",
@@ -79,6 +81,9 @@ DEFAULT_GRIDPOINTS = 500
 MAX_REFINEMENTS = 8
 #: Discretisation schemes of the constraints.
 SCHEMES = ("interpolation", "collocation")
+#: Bound on x at a stop (sharp corner), m²/s²: a zero-width controllable set there makes the
+#: seidel forward pass fail on rounding, so the path is crossed at sd <= 1e-6 m/s instead.
+X_STOP = 1e-12
 #: Squared path speeds below this (m²/s²) count as rest when timing an interval.
 X_REST = 1e-14
 
@@ -118,7 +123,7 @@ class Limits:
                                         f"{list(JOINT_NAMES)}), got shape {arr.shape}")
             for j, v in enumerate(arr):
                 if not (math.isfinite(v) and v > 0.0):
-                    raise InvalidInputError(f"limits.{key}[{JOINT_NAMES[j]}] = {v!r}: must be "
+                    raise InvalidInputError(f"limits.{key}[{JOINT_NAMES[j]}] = {float(v)}: must be "
                                             "finite and > 0")
             arr.setflags(write=False)
             object.__setattr__(self, key, arr)
@@ -169,6 +174,34 @@ def make_grid(joint_path: JointPath, n_gridpoints: int = DEFAULT_GRIDPOINTS) -> 
     gap = np.min(np.abs(uniform[:, None] - breaks[None, :]), axis=1)
     keep = gap > MIN_GAP_FRACTION * length / (n - 1)
     return np.union1d(uniform[keep], breaks)
+
+
+def clean_grid(joint_path: JointPath, gridpoints) -> tuple[np.ndarray, int]:
+    """A user grid without the gridpoints that would make tiny intervals.
+
+    Gridpoints (other than breakpoints) closer than ``MIN_GAP_FRACTION`` of the median spacing
+    to a breakpoint or to the previous gridpoint are dropped: on an interval of length
+    :math:`\\Delta` the forward pass's rounding guards (toppra shrinks each :math:`x_{i+1}` by
+    :math:`\\max(10^{-8}, 10^{-4}x)`) become an error of that size over :math:`2\\Delta` in
+    :math:`\\ddot s`, so intervals much shorter than their neighbours break the solve or the
+    limits.
+
+    Returns
+    -------
+    grid : (M,) array
+    dropped : int
+        How many gridpoints were removed.
+    """
+    s = _check_grid(joint_path, gridpoints)
+    breaks = np.asarray(joint_path.breakpoints)
+    h = MIN_GAP_FRACTION * float(np.median(np.diff(s)))
+    is_break = np.isin(s, breaks)
+    gap = np.min(np.abs(s[:, None] - breaks[None, :]), axis=1)
+    keep = is_break | (gap > h)
+    kept = s[keep]
+    keep2 = np.isin(kept, breaks) | np.concatenate([[True], np.diff(kept) > h])
+    out = kept[keep2]
+    return out, int(s.shape[0] - out.shape[0])
 
 
 def _check_grid(joint_path: JointPath, grid) -> np.ndarray:
@@ -359,7 +392,7 @@ def path_constraints(joint_path: JointPath, gridpoints, limits: Limits, dynamics
                                                                        strict=True)]
     for stop in joint_path.stops:
         k = int(np.argmin(np.abs(s - stop)))
-        xmax[k] = 0.0
+        xmax[k] = X_STOP
         xlabel[k] = "stop (sharp corner)"
     return PathConstraints(s, np.hstack([ar, a2]), np.hstack([br, b2]), np.hstack([cr, c2]),
                            tuple(f"{n} at {where[0]}" for n in labels) +
@@ -418,7 +451,14 @@ def _solve_toppra(cons: PathConstraints, sd_start: float, sd_end: float) -> _Pro
 
     instance = algo.TOPPRA([GridConstraint()], GridPath(), gridpoints=cons.s,
                            solver_wrapper="seidel")
-    _, sd, _, K = instance.compute_parameterization(sd_start, sd_end, return_data=True)
+    toppra_log = logging.getLogger("toppra")
+    level = toppra_log.level
+    toppra_log.setLevel(logging.ERROR)  # its failures are reported through our status and notes
+    try:
+        with np.errstate(invalid="ignore"):  # a failed forward pass leaves NaN speeds
+            _, sd, _, K = instance.compute_parameterization(sd_start, sd_end, return_data=True)
+    finally:
+        toppra_log.setLevel(level)
     code = instance.problem_data.return_code
     status = from_toppra(code)
     if status is Status.OPTIMAL and sd is not None and np.isfinite(sd).all():
@@ -574,8 +614,9 @@ class ToppResult(SolveResult):
             if not (math.isfinite(r) and r > 0.0):
                 raise InvalidInputError(f"rate = {rate!r} Hz: must be finite and > 0")
             n = math.floor(self.duration * r + 1e-9) + 1
-            times = np.append(np.arange(n) / r, self.duration) if n / r < self.duration \
-                else np.arange(n) / r
+            times = np.arange(n) / r
+            if times[-1] < self.duration:
+                times = np.append(times, self.duration)
         s, sd, sdd = self.path_state(times)
         q, dq, ddq = self.joint_path.evaluate(s)
         qd = dq * sd[:, None]
@@ -617,6 +658,17 @@ def _check_speed(value, what: str) -> float:
     if not (math.isfinite(v) and v >= 0.0):
         raise InvalidInputError(f"{what} = {value!r} m/s: must be finite and >= 0")
     return v
+
+
+def _check_boundary(cons: PathConstraints, sd_start: float, sd_end: float) -> None:
+    """Boundary path speeds must respect the speed bounds at the path ends."""
+    for i, sd, what in ((0, sd_start, "sd_start"), (-1, sd_end, "sd_end")):
+        if sd**2 > cons.xmax[i] * (1.0 + 1e-12):
+            which = f"boundary path speed ({cons.xmax_label[i]})"
+            raise InfeasibleError(
+                f"{what} = {sd:.6g} m/s exceeds the largest admissible path speed "
+                f"{math.sqrt(cons.xmax[i]):.6g} m/s at s = {cons.s[i]:.6g} m: {which}",
+                where=float(cons.s[i]), which=which, index=i % cons.s.shape[0])
 
 
 def _solve_grid(cons, sd_start, sd_end, stats, joint_path):
@@ -697,11 +749,18 @@ def topp(joint_path: JointPath, limits: Limits, *, dynamics=None, gridpoints=Non
     sd1 = _check_speed(sd_end, "sd_end")
     stats = SolveStats(solver="toppra-seidel")
     t_start = time.perf_counter()
-    grid = make_grid(joint_path, n_gridpoints) if gridpoints is None else gridpoints
+    if gridpoints is None:
+        grid = make_grid(joint_path, n_gridpoints)
+    else:
+        grid, dropped = clean_grid(joint_path, gridpoints)
+        if dropped:
+            stats.notes.append(f"dropped {dropped} gridpoint(s) closer than {MIN_GAP_FRACTION} "
+                               "of the median spacing to a breakpoint or a neighbour")
     verification = None
     for rnd in range(max_refinements + 1):
         with stats.timer("coefficients"):
             cons = path_constraints(joint_path, grid, limits, dynamics, scheme=scheme)
+        _check_boundary(cons, sd0, sd1)
         profile = _solve_grid(cons, sd0, sd1, stats, joint_path)
         stats.iterations += profile.iterations
         stats.solver = profile.solver
