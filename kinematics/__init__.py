@@ -6,6 +6,7 @@
 """
 
 from .design import JOINT_NAMES, Body, Design, Drives, Geometry, Limits
+from .dynamics import Dynamics, MotorLoad, PathCoefficients, TaskDynamics
 from .errors import DesignError, Hybrid5Error, InvalidInputError, UnreachablePoseError
 from .robot import POSE_NAMES, Reachability, Reason, Robot, SymbolicKinematics
 
@@ -16,13 +17,17 @@ __all__ = [
     "Design",
     "DesignError",
     "Drives",
+    "Dynamics",
     "Geometry",
     "Hybrid5Error",
     "InvalidInputError",
     "Limits",
+    "MotorLoad",
+    "PathCoefficients",
     "Reachability",
     "Reason",
     "Robot",
     "SymbolicKinematics",
+    "TaskDynamics",
     "UnreachablePoseError",
 ]

@@ -355,3 +355,75 @@ class MujocoModel:
         """hybrid5 joints and rates ``(q, qd)``, each (5,), from MuJoCo ``qpos, qvel``."""
         idx = [self.addresses[n] for n in JOINT_NAMES]
         return (np.array([qpos[a] for a, _ in idx]), np.array([qvel[v] for _, v in idx]))
+
+
+@dataclass(frozen=True)
+class FeedforwardRun:
+    r"""A MuJoCo simulation driven by planned torques alone, beside the plan.
+
+    Attributes
+    ----------
+    t : (n,) array
+        Times (s) at the end of each MuJoCo step.
+    q, qd : (n, 5) arrays
+        Simulated joints (rad) and rates (rad/s).
+    q_plan : (n, 5) array
+        The plan's joints at the same times.
+    joint_error : (n,) array
+        :math:`\max_j |q_j - q_{plan,j}|` (rad).
+    tool_error : (n,) array
+        Distance between the simulated and planned tool tips (m).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    q_plan: np.ndarray
+    joint_error: np.ndarray
+    tool_error: np.ndarray
+
+
+def simulate_feedforward(model: MujocoModel, plan, duration: float, dynamics) -> FeedforwardRun:
+    r"""Run a planned motion in MuJoCo with its own inverse-dynamics torques and no feedback.
+
+    MuJoCo starts in the plan's state at :math:`t = 0`; each step of length ``dt`` holds the
+    torque :math:`\tau(t_k + dt/2)` of the plan at the middle of the step (second-order accurate
+    with the model's RK4 integrator). Any drift is the disagreement between the two models (ours
+    and MuJoCo's, including its soft loop constraints) accumulated over the move.
+
+    Parameters
+    ----------
+    model : MujocoModel
+    plan : callable
+        ``plan(t) -> (q, qd, qdd)`` for times ``t`` (n,), each (n, 5) (e.g. a ``ToppResult``).
+    duration : float
+        Length of the run (s).
+    dynamics : Dynamics
+        Gives the torques, ``dynamics.inverse_dynamics(q, qd, qdd)``.
+
+    Returns
+    -------
+    FeedforwardRun
+    """
+    import mujoco
+
+    if not (np.isfinite(duration) and duration > 0):
+        raise InvalidInputError(f"duration = {duration!r} s: must be finite and > 0")
+    m = model.model
+    data = mujoco.MjData(m)
+    dt = m.opt.timestep
+    steps = max(1, round(duration / dt))
+    ctrl = dynamics.inverse_dynamics(*plan((np.arange(steps) + 0.5) * dt))
+    q0, qd0, _ = plan(np.zeros(1))
+    start = model.state(q0[0], qd0[0])
+    data.qpos[:], data.qvel[:] = start.qpos, start.qvel
+    q, qd = np.empty((steps, 5)), np.empty((steps, 5))
+    for k in range(steps):  # MuJoCo integrates step by step: this loop is the simulation itself
+        data.ctrl[:] = ctrl[k]
+        mujoco.mj_step(m, data)
+        q[k], qd[k] = model.joints(data.qpos, data.qvel)
+    t = (np.arange(steps) + 1) * dt
+    q_plan = plan(t)[0]
+    robot = model.robot
+    tool = np.linalg.norm(robot.fk(q)[:, :3] - robot.fk(q_plan)[:, :3], axis=1)
+    return FeedforwardRun(t, q, qd, q_plan, np.abs(q - q_plan).max(axis=1), tool)

@@ -488,6 +488,10 @@ class Robot:
         """Holding torques (N·m), (5,) or (N, 5): :meth:`.dynamics.Dynamics.gravity_torques`."""
         return self.dynamics.gravity_torques(q)
 
+    def energy(self, q, qd):
+        """Kinetic and potential energy (J): :meth:`.dynamics.Dynamics.energy`."""
+        return self.dynamics.energy(q, qd)
+
     def task_inverse_dynamics(self, X, Xd, Xdd, *, friction: bool = True):
         """Torques for a tool-space state: :meth:`.dynamics.Dynamics.task_inverse_dynamics`."""
         return self.dynamics.task_inverse_dynamics(X, Xd, Xdd, friction=friction)

@@ -19,7 +19,7 @@ import pytest
 
 from hybrid5.kinematics import Design, InvalidInputError, Robot
 from hybrid5.kinematics.dynamics import Dynamics
-from hybrid5.kinematics.mjcf import MujocoModel
+from hybrid5.kinematics.mjcf import MujocoModel, simulate_feedforward
 
 SEED = 11
 
@@ -139,22 +139,13 @@ def move(t, duration=0.3):
 
 def test_feedforward_tracking(robot, dyn, mj):
     """MuJoCo driven by our torques alone follows the plan: joints to 1e-6 rad, tip to 1 um."""
-    m, data = mj.model, mujoco.MjData(mj.model)
-    dt, duration = m.opt.timestep, 0.3
-    steps = round(duration / dt)
-    # each RK4 step holds the control: use the torque at the middle of the step
-    ctrl = dyn.task_inverse_dynamics(*move((np.arange(steps) + 0.5) * dt)).tau
-    start = dyn.task_inverse_dynamics(*move(np.zeros(1)))
-    st = mj.state(start.q, start.qd)
-    data.qpos[:], data.qvel[:] = st.qpos[0], st.qvel[0]
-    sim = np.empty((steps, 5))
-    for k in range(steps):
-        data.ctrl[:] = ctrl[k]
-        mujoco.mj_step(m, data)
-        sim[k] = mj.joints(data.qpos, data.qvel)[0]
-    plan = robot.ik(move((np.arange(steps) + 1) * dt)[0])
-    joint_error = np.abs(sim - plan).max()
-    tip_error = np.linalg.norm(robot.fk(sim)[:, :3] - robot.fk(plan)[:, :3], axis=1).max()
+
+    def plan(t):
+        state = dyn.task_inverse_dynamics(*move(t))
+        return state.q, state.qd, state.qdd
+
+    run = simulate_feedforward(mj, plan, 0.3, dyn)
+    ctrl = dyn.inverse_dynamics(*plan(run.t))
     assert np.abs(ctrl[:, :3]).max() > 10.0  # a real dynamic move, tens of N·m
-    assert joint_error < 1e-6
-    assert tip_error < 1e-6
+    assert run.joint_error.max() < 1e-6
+    assert run.tool_error.max() < 1e-6
