@@ -1,0 +1,312 @@
+"""Resumable chunked sweeps on Dask: run a pure function over many chunks, save each at once.
+
+A *sweep* is a list of picklable chunk specifications and a top-level function
+``function(spec) -> dict[str, numpy.ndarray]`` that evaluates one chunk. :func:`run_sweep`
+
+1. checks the work folder: a new folder gets a ``manifest.json`` holding the sweep's
+   *fingerprint* (a hash of everything the results depend on, see :func:`fingerprint`); an
+   existing folder must hold the same fingerprint, so chunks of two different studies never mix;
+2. submits only the chunks that have no result file yet to a Dask cluster (a fresh
+   :class:`distributed.LocalCluster` by default, or an existing scheduler given by its address);
+3. writes each chunk's result, as soon as it arrives, to ``chunk-NNNNNN.npz`` in the work folder,
+   atomically (a temporary file renamed onto the final name), so that a run killed at any moment
+   leaves only complete chunk files behind.
+
+Running the same sweep again after an interruption therefore computes exactly the missing chunks:
+nothing already saved is computed twice and nothing saved is lost. :func:`load_chunks` reads the
+results back in chunk order. The workspace and cycle-time maps (:mod:`.workspace`,
+:mod:`.cyclemap`) are built on it; any other study with independent chunks can be.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import re
+import tempfile
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hybrid5.kinematics.errors import Hybrid5Error, InvalidInputError
+
+MANIFEST = "manifest.json"
+CHUNK_PATTERN = "chunk-{index:06d}.npz"
+#: Seconds to wait for an existing scheduler to answer before giving up.
+CONNECT_TIMEOUT = 5.0
+
+_ADDRESS = re.compile(r"^(?:(tcp|tls|inproc|ucx|ws|wss)://)?([A-Za-z0-9_.\-\[\]:]+?)(?::(\d{1,5}))?$")
+
+
+class SweepError(Hybrid5Error, RuntimeError):
+    """A sweep cannot start or cannot go on: unreachable scheduler, foreign work folder."""
+
+
+@dataclass(frozen=True)
+class SweepReport:
+    """What one call of :func:`run_sweep` did.
+
+    Attributes
+    ----------
+    workdir : Path
+        The folder holding the manifest and the chunk files.
+    n_chunks : int
+        Chunks in the sweep.
+    computed : tuple of int
+        Chunks computed (and saved) by this call, in the order they finished.
+    reused : tuple of int
+        Chunks whose files were already there (from an earlier, interrupted run).
+    seconds : float
+        Wall time of the call, cluster start included.
+    """
+
+    workdir: Path
+    n_chunks: int
+    computed: tuple[int, ...]
+    reused: tuple[int, ...]
+    seconds: float
+
+
+def fingerprint(*parts: Any) -> str:
+    """SHA-256 of the JSON text of ``parts`` (dicts sorted by key; numpy values as lists)."""
+    def default(value):
+        if isinstance(value, np.ndarray | np.generic):
+            return value.tolist()
+        if isinstance(value, Path):
+            return str(value)
+        raise TypeError(f"cannot fingerprint a {type(value).__name__}")
+    text = json.dumps(parts, sort_keys=True, default=default)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def check_scheduler_address(address: str) -> str:
+    """Validate the form of a scheduler address, ``[protocol://]host[:port]``; return it.
+
+    Raises
+    ------
+    InvalidInputError
+        When the text cannot be an address (names the value and the expected form).
+    """
+    if not isinstance(address, str) or not _ADDRESS.match(address.strip()):
+        raise InvalidInputError(
+            f"scheduler = {address!r}: not a Dask scheduler address; expected "
+            f"[protocol://]host[:port], e.g. tcp://127.0.0.1:8786")
+    match = _ADDRESS.match(address.strip())
+    port = match.group(3)
+    if port is not None and not 0 < int(port) < 65536:
+        raise InvalidInputError(f"scheduler = {address!r}: port {port} is outside 1..65535")
+    return address.strip()
+
+
+def chunk_path(workdir: Path, index: int) -> Path:
+    """File of chunk ``index`` in ``workdir``."""
+    return Path(workdir) / CHUNK_PATTERN.format(index=index)
+
+
+def _write_npz_atomic(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            np.savez(handle, **arrays)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def prepare_workdir(workdir: str | Path, stamp: str, n_chunks: int) -> list[int]:
+    """Create or check the work folder; return the indices of the chunks already saved.
+
+    Parameters
+    ----------
+    workdir : path
+        Folder for the manifest and the chunk files; created if missing.
+    stamp : str
+        The sweep's fingerprint (:func:`fingerprint`).
+    n_chunks : int
+        Number of chunks (also recorded in, and checked against, the manifest).
+
+    Raises
+    ------
+    SweepError
+        The folder holds the manifest of another sweep (different fingerprint or chunk count).
+    """
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    manifest = workdir / MANIFEST
+    wanted = {"fingerprint": stamp, "n_chunks": int(n_chunks)}
+    if manifest.exists():
+        try:
+            found = json.loads(manifest.read_text())
+        except json.JSONDecodeError as err:
+            raise SweepError(f"work folder {str(workdir)!r}: {MANIFEST} is not valid JSON "
+                             f"({err}); remove the folder to start afresh") from None
+        if found != wanted:
+            raise SweepError(
+                f"work folder {str(workdir)!r} holds chunks of another sweep (fingerprint "
+                f"{str(found.get('fingerprint'))[:12]}..., {found.get('n_chunks')} chunks; this "
+                f"one is {stamp[:12]}..., {n_chunks} chunks): remove the folder or choose "
+                f"another output")
+    else:
+        fd, tmp = tempfile.mkstemp(dir=workdir, prefix=f".{MANIFEST}.", suffix=".tmp")
+        with os.fdopen(fd, "w") as handle:
+            json.dump(wanted, handle)
+        os.replace(tmp, manifest)
+    return [i for i in range(n_chunks) if chunk_path(workdir, i).exists()]
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None = None, *, n_workers: int | None = None,
+                processes: bool = True) -> Iterator[Any]:
+    """A :class:`distributed.Client`: on a new LocalCluster, or connected to ``scheduler``.
+
+    Parameters
+    ----------
+    scheduler : str or None
+        Address of a running scheduler (``tcp://host:port``); ``None`` starts a LocalCluster.
+    n_workers : int or None
+        Workers of the LocalCluster (one thread each); default ``min(2, cpu count)``.
+    processes : bool
+        LocalCluster workers as processes (default) or as threads of this process.
+
+    Raises
+    ------
+    InvalidInputError
+        Malformed address or ``n_workers < 1``.
+    SweepError
+        No scheduler answers at the address within :data:`CONNECT_TIMEOUT` seconds.
+    """
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        address = check_scheduler_address(scheduler)
+        try:
+            client = Client(address, timeout=f"{CONNECT_TIMEOUT}s")
+        except (OSError, TimeoutError, ValueError) as err:
+            raise SweepError(f"scheduler = {scheduler!r}: no Dask scheduler answers there within "
+                             f"{CONNECT_TIMEOUT:g} s ({type(err).__name__}: {err})") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    if n_workers is None:
+        n_workers = min(2, os.cpu_count() or 1)
+    if isinstance(n_workers, bool) or not isinstance(n_workers, int) or n_workers < 1:
+        raise InvalidInputError(f"n_workers = {n_workers!r}: must be an integer >= 1")
+    # no dashboard; the scheduler's small HTTP server on a free port (8787 may be taken)
+    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=processes,
+                      host="127.0.0.1", dashboard_address=None, silence_logs=40,
+                      scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"}
+                      ) as cluster, Client(cluster) as client:
+        yield client
+
+
+def run_sweep(function: Callable[[Any], dict[str, np.ndarray]], specs: Sequence[Any],
+              workdir: str | Path, *, stamp: str, client=None, scheduler: str | None = None,
+              n_workers: int | None = None, processes: bool = True, progress: bool = True,
+              description: str = "chunks", on_saved: Callable[[int], None] | None = None
+              ) -> SweepReport:
+    """Evaluate ``function`` on every chunk spec not yet saved in ``workdir``; save each result.
+
+    Parameters
+    ----------
+    function : callable
+        ``function(spec) -> dict[str, ndarray]``, pure and picklable (a module-level function),
+        so that Dask can run it in any worker.
+    specs : sequence
+        One picklable specification per chunk; chunk ``i`` is ``specs[i]``.
+    workdir : path
+        Work folder (see :func:`prepare_workdir`).
+    stamp : str
+        Fingerprint of the sweep (:func:`fingerprint`) stored in and checked against the manifest.
+    client : distributed.Client, optional
+        Use this client; otherwise one is made by :func:`dask_client` from ``scheduler``,
+        ``n_workers`` and ``processes``, and closed at the end.
+    progress : bool
+        Show a progress bar (rich) on stderr.
+    description : str
+        Label of the progress bar.
+    on_saved : callable, optional
+        Called with the chunk index after each chunk file is written (e.g. for logging; an
+        exception raised there stops the sweep, the chunks saved so far stay).
+
+    Returns
+    -------
+    SweepReport
+
+    Raises
+    ------
+    SweepError, InvalidInputError
+        Before any work: foreign work folder, bad scheduler address, unreachable scheduler.
+    """
+    start = time.perf_counter()
+    specs = list(specs)
+    if not specs:
+        raise InvalidInputError("specs: a sweep needs at least one chunk")
+    workdir = Path(workdir)
+    done = prepare_workdir(workdir, stamp, len(specs))
+    pending = [i for i in range(len(specs)) if i not in set(done)]
+    computed: list[int] = []
+    if pending:
+        with contextlib.ExitStack() as stack:
+            if client is None:
+                client = stack.enter_context(
+                    dask_client(scheduler, n_workers=n_workers, processes=processes))
+            computed = _run_pending(client, function, specs, pending, workdir, progress,
+                                    description, len(done), on_saved)
+    return SweepReport(workdir=workdir, n_chunks=len(specs), computed=tuple(computed),
+                       reused=tuple(done), seconds=time.perf_counter() - start)
+
+
+def _run_pending(client, function, specs, pending, workdir, progress, description, n_done,
+                 on_saved) -> list[int]:
+    from distributed import as_completed
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    futures = {client.submit(function, specs[i], key=f"{description}-{workdir.name}-{i}-"
+                             f"{os.getpid()}-{time.monotonic_ns()}", pure=False): i
+               for i in pending}
+    computed = []
+    bar = Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+                   TimeElapsedColumn(), disable=not progress, transient=False)
+    try:
+        with bar:
+            task = bar.add_task(description, total=n_done + len(pending), completed=n_done)
+            for future in as_completed(futures):
+                index = futures[future]
+                result = future.result()
+                _write_npz_atomic(chunk_path(workdir, index),
+                                  {k: np.asarray(v) for k, v in result.items()})
+                future.release()
+                computed.append(index)
+                bar.advance(task)
+                if on_saved is not None:
+                    on_saved(index)
+    finally:
+        for future in futures:
+            if not future.done():
+                future.cancel()
+    return computed
+
+
+def load_chunks(workdir: str | Path, n_chunks: int) -> list[dict[str, np.ndarray]]:
+    """Results of chunks ``0 .. n_chunks - 1`` in order; :class:`SweepError` if one is missing."""
+    out = []
+    for i in range(n_chunks):
+        path = chunk_path(workdir, i)
+        if not path.exists():
+            raise SweepError(f"work folder {str(workdir)!r}: chunk {i} ({path.name}) is missing; "
+                             f"run the sweep again to compute it")
+        with np.load(path) as data:
+            out.append({k: data[k] for k in data.files})
+    return out
