@@ -1,0 +1,115 @@
+"""Benchmark: time-optimal timing of the standard cycle (wu2017) on 1000 uniform gridpoints.
+
+Compares, on the same grid and the same dynamics (:class:`hybrid5.kinematics.dynamics.Dynamics`):
+
+1. ours: :func:`hybrid5.optim.topp.topp` end to end (grid-wide coefficients, TOPP-RA seidel,
+   verification between gridpoints), and the solve with coefficients alone;
+2. toppra the stock way: ``SecondOrderConstraint.joint_torque_constraint`` with an ``inv_dyn``
+   callback evaluated per gridpoint (three calls per gridpoint) plus ``JointVelocityConstraint``,
+   interpolation scheme, on our exact joint path;
+3. the convex SOCP (:func:`hybrid5.optim.convex.convex_topp`, cvxpy + Clarabel).
+
+Run: ``python benchmarks/topp.py [--gridpoints 1000] [--repeat 5]``; prints a table and JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+
+import numpy as np
+
+
+def _best(fn, repeat: int):
+    times, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), statistics.median(times), out
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--gridpoints", type=int, default=1000)
+    parser.add_argument("--repeat", type=int, default=5)
+    args = parser.parse_args(argv)
+
+    import toppra.algorithm as algo
+    import toppra.constraint as tc
+    from toppra.interpolator import AbstractGeometricPath
+
+    from hybrid5.kinematics import Design, Robot
+    from hybrid5.kinematics.dynamics import Dynamics
+    from hybrid5.optim.convex import convex_topp
+    from hybrid5.optim.paths import JointPath, standard_cycle
+    from hybrid5.optim.topp import Limits, _solve_toppra, make_grid, path_constraints, topp
+
+    design = Design.load("wu2017")
+    robot = Robot(design)
+    dyn = Dynamics(robot)
+    jp = JointPath(robot, standard_cycle())
+    lim = Limits.from_design(design)
+    grid = make_grid(jp, args.gridpoints)
+    dyn.inverse_dynamics(jp(grid[:2]), np.zeros((2, 5)), np.zeros((2, 5)))  # compile once
+
+    def ours_solve():
+        return _solve_toppra(path_constraints(jp, grid, lim, dyn), 0.0, 0.0)
+
+    def ours_end_to_end():
+        return topp(jp, lim, dynamics=dyn, gridpoints=grid)
+
+    class StockPath(AbstractGeometricPath):
+        dof = 5
+        path_interval = np.array([0.0, jp.length])
+
+        def __call__(self, s, order=0):
+            return jp(s, order)
+
+    def stock():
+        torque = tc.SecondOrderConstraint.joint_torque_constraint(
+            lambda q, qd, qdd: dyn.inverse_dynamics(q, qd, qdd),
+            np.column_stack([-lim.joint_torque, lim.joint_torque]), np.zeros(5),
+            discretization_scheme=1)
+        speed = tc.JointVelocityConstraint(np.column_stack([-lim.joint_speed, lim.joint_speed]))
+        inst = algo.TOPPRA([torque, speed], StockPath(), gridpoints=grid,
+                           solver_wrapper="seidel")
+        _, sd, _, _ = inst.compute_parameterization(0.0, 0.0, return_data=True)
+        return sd
+
+    def convex():
+        return convex_topp(jp, lim, dynamics=dyn, gridpoints=grid)
+
+    t_solve, m_solve, prof = _best(ours_solve, args.repeat)
+    t_e2e, m_e2e, res = _best(ours_end_to_end, args.repeat)
+    t_stock, m_stock, sd_stock = _best(stock, max(1, args.repeat // 2))
+    t_cvx, m_cvx, cvx = _best(convex, max(1, args.repeat // 2))
+
+    def duration(sd):
+        return float(np.sum(2 * np.diff(grid) / (sd[1:] + sd[:-1])))
+
+    d_ours = duration(np.sqrt(prof.x))
+    out = {
+        "gridpoints": int(grid.shape[0]),
+        "duration_s": {"ours": d_ours, "ours_end_to_end": res.duration,
+                       "toppra_stock": duration(sd_stock), "socp": cvx.solution["duration"]},
+        "time_s": {"ours_solve_with_coefficients": t_solve, "ours_end_to_end": t_e2e,
+                   "toppra_stock": t_stock, "socp": t_cvx},
+        "median_time_s": {"ours_solve_with_coefficients": m_solve, "ours_end_to_end": m_e2e,
+                          "toppra_stock": m_stock, "socp": m_cvx},
+        "speedup_vs_stock": {"solve_with_coefficients": t_stock / t_solve,
+                             "end_to_end": t_stock / t_e2e},
+        "socp_vs_toppra_duration": cvx.solution["duration"] / d_ours - 1.0,
+        "verification_max_violation": res.verification.max_violation,
+    }
+    print(f"standard cycle, wu2017, {out['gridpoints']} gridpoints (best of {args.repeat})")
+    for k, v in out["time_s"].items():
+        print(f"  {k:32s} {1e3 * v:9.1f} ms")
+    print(json.dumps(out, indent=2))
+    return out
+
+
+if __name__ == "__main__":
+    main()
