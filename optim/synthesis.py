@@ -700,7 +700,7 @@ class KinematicNLP:
             Any other failure (iteration limit, numerical breakdown).
         """
         problem = self.problem
-        start = dict(start or {nm: problem.base_values[nm] for nm in problem.vary})
+        start = default_start(problem, self.poses) if start is None else dict(start)
         unknown = sorted(set(start) - set(problem.vary))
         if unknown:
             raise InvalidInputError(f"start: variable(s) {unknown} are not varied; varied are "
@@ -709,6 +709,10 @@ class KinematicNLP:
             lo, hi = problem.bounds[nm]
             if not (math.isfinite(v) and lo <= v <= hi):
                 raise InvalidInputError(f"start[{nm!r}] = {v!r}: outside its bounds [{lo!r}, {hi!r}]")
+        if _n_unassembled(problem, start, self.poses):
+            raise InvalidInputError(f"start = {start}: some samples do not assemble there (the IK "
+                                    "has no real solution); start from a design that reaches "
+                                    "the whole cylinder, or at least assembles at every sample")
         stats = SolveStats(solver="ipopt", attempts=1)
         stats.times["build"] = self.build_time
         with stats.timer("initial_guess"):
@@ -752,6 +756,66 @@ class KinematicNLP:
         return result
 
 
+#: Latin-hypercube designs tried by :func:`default_start` when the base design does not assemble.
+START_CANDIDATES = 256
+
+
+def _n_unassembled(problem: KinematicProblem, values: Mapping[str, float], poses) -> int:
+    """Samples where some arm cannot close its loop (``len(poses)`` for an invalid design)."""
+    full = problem.base_values
+    full.update(values)
+    try:
+        robot = Robot(design_with(problem.design, full))
+    except DesignError:
+        return len(poses)
+    return int(np.sum(robot.reachability(poses).reason == 1))  # Reason.ASSEMBLY
+
+
+def latin_hypercube(bounds: Mapping[str, tuple[float, float]], n: int, seed: int) -> np.ndarray:
+    """``(n, len(bounds))`` Latin-hypercube sample of the box ``bounds`` (scipy.stats.qmc)."""
+    from scipy.stats import qmc
+
+    lo = np.array([b[0] for b in bounds.values()])
+    hi = np.array([b[1] for b in bounds.values()])
+    return qmc.scale(qmc.LatinHypercube(d=len(bounds), seed=seed).random(n), lo, hi)
+
+
+def default_start(problem: KinematicProblem, poses: np.ndarray) -> dict[str, float]:
+    """The base design's values if every sample assembles there, else the seeded
+    Latin-hypercube design (:data:`START_CANDIDATES` of them) with the best conditioning among
+    those that assemble everywhere.
+
+    Raises
+    ------
+    InfeasibleError
+        No candidate assembles at every sample: the cylinder lies outside every candidate's
+        workspace (reported as infeasible, with how many samples fail at best).
+    """
+    base = {nm: problem.base_values[nm] for nm in problem.vary}
+    if all(problem.bounds[nm][0] <= v <= problem.bounds[nm][1] for nm, v in base.items()) \
+            and not _n_unassembled(problem, base, poses):
+        return base
+    best, best_key = None, None
+    fewest = len(poses)
+    for row in latin_hypercube(problem.bounds, START_CANDIDATES, seed=0):
+        values = dict(zip(problem.vary, row.tolist(), strict=True))
+        missing = _n_unassembled(problem, values, poses)
+        fewest = min(fewest, missing)
+        if missing:
+            continue
+        ev = evaluate_values(problem, values, poses)
+        key = (ev.n_unreachable, -np.nan_to_num(ev.min_condition, nan=-1.0))
+        if best_key is None or key < best_key:
+            best, best_key = values, key
+    if best is None:
+        raise InfeasibleError(
+            f"kinematic synthesis is infeasible: of the base design and {START_CANDIDATES} "
+            f"designs spread over the bounds {problem.bounds}, none even assembles at every "
+            f"sample of the cylinder {problem.workspace.as_dict()} (at best {fewest} of "
+            f"{len(poses)} samples fail)", which="assembly")
+    return best
+
+
 def _active(problem: KinematicProblem, values, min_margin, min_condition) -> list[str]:
     out = [f"{kind} margin" for kind, m in min_margin.items() if m < 1e-6]
     if problem.objective == "length" and min_condition < problem.k_min + 1e-6:
@@ -773,7 +837,7 @@ def solve_kinematic(problem: KinematicProblem, start: Mapping[str, float] | None
     ----------
     problem : KinematicProblem
     start : mapping, optional
-        Starting values of the varied variables (default: the base design's). Every sample
+        Starting values of the varied variables (default: :func:`default_start`). Every sample
         must assemble at the start (the IK has no real solution otherwise); a sweep's best
         design or a multi-start point is the usual start.
     nlp : KinematicNLP, optional

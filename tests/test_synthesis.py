@@ -1,0 +1,203 @@
+"""Dimensional synthesis: constraint formulas against the numpy Robot, the IPOPT optimum against
+a brute-force neighbourhood sweep and a dense recheck, bad input and infeasible problems."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from hybrid5.kinematics import Design, Robot
+from hybrid5.kinematics.errors import InvalidInputError
+from hybrid5.optim import synthesis as sy
+from hybrid5.optim.status import InfeasibleError, Status
+
+WU = Design.load("wu2017")
+CYLINDER = sy.Cylinder(0.3, 0.2, -0.70)
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return sy.KinematicProblem(WU, CYLINDER, k_min=0.3, vary="R-r,L1,L2")
+
+
+@pytest.fixture(scope="module")
+def optimum(problem):
+    return sy.solve_kinematic(problem)
+
+
+# --- workspace sampling and input checks --------------------------------------------------------
+
+
+def test_samples_cover_the_cylinder_and_nest():
+    coarse, dense = CYLINDER.samples(1), CYLINDER.samples(4)
+    assert coarse.shape == (245, 5)
+    assert dense.shape == (13073, 5)
+    radius = np.hypot(dense[:, 0], dense[:, 1])
+    assert radius.max() == pytest.approx(0.3, abs=1e-15)
+    assert radius.min() == 0.0
+    assert dense[:, 2].min() == pytest.approx(-0.9)
+    assert dense[:, 2].max() == pytest.approx(-0.7)
+    assert np.all(dense[:, 3:] == 0.0)
+    # every coarse point is among the dense ones (level 4 refines level 1)
+    dist = np.min(np.linalg.norm(coarse[:, None, :3] - dense[None, :, :3], axis=2), axis=1)
+    assert dist.max() < 1e-12
+    # the directions toward and between the arms (multiples of 60 deg) are sampled on the rim
+    rim = coarse[np.isclose(np.hypot(coarse[:, 0], coarse[:, 1]), 0.3)]
+    az = np.degrees(np.arctan2(rim[:, 1], rim[:, 0])) % 360
+    for target in range(0, 360, 60):
+        assert np.min(np.abs(az - target)) < 1e-9
+
+
+@pytest.mark.parametrize(("args", "match"), [
+    ((0.0, 0.2, -0.7), "radius = 0.0 m: must be > 0"),
+    ((0.3, -0.1, -0.7), "height = -0.1 m: must be > 0"),
+    ((0.3, 0.2, 0.1), "z_top = 0.1 m: must be < 0"),
+    ((math.nan, 0.2, -0.7), "radius = nan: must be finite"),
+])
+def test_impossible_workspace_is_refused(args, match):
+    with pytest.raises(InvalidInputError, match=match):
+        sy.Cylinder(*args)
+
+
+def test_bad_variables_and_bounds():
+    with pytest.raises(InvalidInputError, match=r"unknown design variable\(s\) \['L7'\]"):
+        sy.KinematicProblem(WU, CYLINDER, vary="L1,L7")
+    with pytest.raises(InvalidInputError, match="given more than once"):
+        sy.parse_vary(["L1", "L1"])
+    with pytest.raises(InvalidInputError, match=r"bounds\['L1'\]: min = 0.5 must be < max = 0.5"):
+        sy.KinematicProblem(WU, CYLINDER, bounds={"L1": (0.5, 0.5)})
+    with pytest.raises(InvalidInputError, match="'gear' has no effect"):
+        sy.KinematicProblem(WU, CYLINDER, vary="L1,gear")
+    with pytest.raises(InvalidInputError, match=r"k_min = 1.2: must lie in \[0, 1\)"):
+        sy.KinematicProblem(WU, CYLINDER, k_min=1.2)
+    with pytest.raises(InvalidInputError, match="objective = 'speed'"):
+        sy.KinematicProblem(WU, CYLINDER, objective="speed")
+    assert sy.parse_vary("L2, R-r ,L1") == ("R-r", "L1", "L2")
+
+
+def test_design_with_replaces_only_the_variables():
+    d = sy.design_with(WU, {"R-r": 0.12, "L1": 0.3, "gear": 25.0})
+    assert pytest.approx(WU.geometry.r + 0.12) == d.geometry.R
+    assert d.geometry.r == WU.geometry.r
+    assert d.geometry.L1 == 0.3
+    assert d.geometry.L2 == WU.geometry.L2
+    np.testing.assert_array_equal(d.drives.gear_ratio, [25, 25, 25, 50, 50])
+    assert d.body == WU.body
+    assert d.limits == WU.limits
+    assert Design.from_toml(d.to_toml()).to_dict() == d.to_dict()
+
+
+# --- the NLP's formulas are the verified ones -----------------------------------------------------
+
+
+def test_point_margins_equal_the_robot_margins():
+    poses = CYLINDER.samples(2)
+    g = sy._point_values(sy._point_function(WU), WU, poses)
+    reference = np.asarray(Robot(WU).symbolic.margins.map(len(poses))(poses.T)).T
+    np.testing.assert_allclose(g[:, :sy.N_MARGINS], reference[:, :sy.N_MARGINS], rtol=0, atol=1e-14)
+
+
+def test_characteristic_polynomial_test_is_the_condition_bound():
+    """All six coefficients >= 0 exactly when sigma_max^2 <= u and sigma_min^2 >= k^2 u, with the
+    singular values from LAPACK, on and off the robot's axis (repeated singular values)."""
+    fn = sy._point_function(WU)
+    robot = Robot(WU)
+    poses = CYLINDER.samples(1)[::7]
+    jac = robot.platform_jacobian(robot.ik(poses)) / WU.geometry.L1
+    sv = np.linalg.svd(jac, compute_uv=False)
+    rng = np.random.default_rng(7)
+    geo = np.array([WU.geometry.delta_offset, WU.geometry.L1, WU.geometry.L2, WU.geometry.L3])
+    agree = 0
+    for i, k in itertools.product(range(len(poses)), (0.2, 0.35, 0.45)):
+        for u in rng.uniform(0.5, 2.0, 6) * sv[i, 0] ** 2:
+            g = np.asarray(fn(poses[i, :3], geo, u, k)).ravel()[sy.N_MARGINS:]
+            expected = sv[i, 0] ** 2 <= u and sv[i, 2] ** 2 >= k**2 * u
+            assert bool(np.all(g >= -1e-12)) == expected
+            agree += expected
+    assert 0 < agree < len(poses) * 18  # both outcomes occur
+    axis = np.flatnonzero(np.hypot(poses[:, 0], poses[:, 1]) == 0.0)
+    assert axis.size
+    assert np.allclose(sv[axis, 0], sv[axis, 1], rtol=1e-9)
+
+
+def test_nlp_gradients_are_finite_on_the_axis():
+    import casadi as ca
+
+    fn = sy._point_function(WU)
+    tip, geo, u = ca.MX.sym("tip", 3), ca.MX.sym("geo", 4), ca.MX.sym("u")
+    jac = ca.Function("j", [tip, geo, u], [ca.jacobian(fn(tip, geo, u, 0.3), ca.vertcat(geo, u))])
+    value = np.asarray(jac([0.0, 0.0, -0.8], [0.05, 0.35, 0.7, 0.14], 2.0))
+    assert np.isfinite(value).all()
+
+
+# --- the kinematic problem on wu2017 ------------------------------------------------------------
+
+
+def test_wu2017_satisfies_the_prescribed_workspace(problem):
+    ev = sy.evaluate(WU, CYLINDER.samples(1), 0.3)
+    assert ev.feasible
+    assert ev.objective == pytest.approx(1.05)
+    assert 0.3 < ev.min_condition < 0.4
+
+
+def test_optimum_is_feasible_shorter_and_rechecked(problem, optimum):
+    assert optimum.success
+    assert optimum.status is Status.OPTIMAL
+    assert optimum.objective == pytest.approx(optimum.values["L1"] + optimum.values["L2"])
+    assert optimum.objective < 0.95 * 1.05
+    assert optimum.min_condition >= 0.3 - sy.FEASIBILITY_TOL
+    assert "inverse condition >= 0.3" in optimum.active
+    dense = sy.recheck(problem, optimum.design)
+    assert dense.n_points >= 4 * len(problem.workspace.samples(1))
+    assert dense.passed, dense.worst
+    assert dense.min_condition >= 0.3 - sy.FEASIBILITY_TOL
+    # the written design reads back equal and keeps every non-varied value
+    back = Design.from_toml(optimum.design.to_toml())
+    assert back.to_dict() == optimum.design.to_dict()
+    assert back.body == WU.body
+    assert back.limits == WU.limits
+    assert back.geometry.r == WU.geometry.r
+
+
+def test_no_design_near_the_optimum_is_better(problem, optimum):
+    """Brute force in a +-4 % box around the optimum: no feasible grid design is shorter."""
+    poses = problem.workspace.samples(1)
+    centre = np.array([optimum.values[n] for n in problem.vary])
+    axes = [c * np.linspace(0.96, 1.04, 9) for c in centre]
+    best = math.inf
+    for row in itertools.product(*axes):
+        ev = sy.evaluate_values(problem, dict(zip(problem.vary, row, strict=True)), poses)
+        if ev.feasible:
+            best = min(best, ev.objective)
+    assert math.isfinite(best)
+    assert optimum.objective <= best + 1e-9
+
+
+def test_conditioning_objective_beats_wu2017_at_its_length():
+    pb = sy.KinematicProblem(WU, CYLINDER, k_min=0.0, objective="conditioning", total_length=1.05)
+    res = sy.solve_kinematic(pb)
+    assert res.values["L1"] + res.values["L2"] == pytest.approx(1.05, abs=1e-9)
+    wu = sy.evaluate(WU, CYLINDER.samples(1), 0.0).min_condition
+    assert res.objective > wu + 0.05
+    assert sy.recheck(pb, res.design).min_condition == pytest.approx(res.objective, abs=1e-6)
+
+
+def test_infeasible_condition_bound_is_reported_as_infeasible():
+    pb = sy.KinematicProblem(WU, CYLINDER, k_min=0.9)
+    with pytest.raises(InfeasibleError, match="infeasible"):
+        sy.solve_kinematic(pb)
+
+
+def test_workspace_out_of_every_design_is_infeasible():
+    pb = sy.KinematicProblem(WU, sy.Cylinder(2.5, 0.2, -0.7), k_min=0.3,
+                             bounds={"L1": (0.1, 0.6), "L2": (0.2, 1.0)})
+    with pytest.raises(InfeasibleError, match="none even assembles"):
+        sy.solve_kinematic(pb)
+
+
+def test_start_outside_bounds_is_refused(problem):
+    with pytest.raises(InvalidInputError, match=r"start\['L1'\] = 2.0: outside its bounds"):
+        sy.solve_kinematic(problem, {"R-r": 0.05, "L1": 2.0, "L2": 0.7})
