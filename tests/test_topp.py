@@ -104,7 +104,7 @@ def test_joint_speed_only_closed_form(robot, design):
     jp = JointPath(robot, standard_cycle())
     lim = Limits.from_design(design, torque=False)
     res = topp(jp, lim, n_gridpoints=2000, sd_start=0.0, sd_end=0.0)
-    s = np.linspace(0, jp.length, 200_001)
+    s = np.linspace(0, jp.length, 40_001)
     rate = np.max(np.abs(jp(s, 1)) / lim.joint_speed, axis=1)
     exact = np.sum(0.5 * (rate[1:] + rate[:-1]) * np.diff(s))
     # rest-to-rest with unbounded acceleration: the first and last intervals ramp the speed
@@ -321,3 +321,23 @@ def test_robustness_suite(case, n, design, robot, dynamics, heavy_dynamics):
             run()
         assert case["which"] in info.value.which
         assert math.isfinite(info.value.where)
+
+
+def test_cli_cycle_and_exit_codes(tmp_path):
+    from typer.testing import CliRunner
+
+    import hybrid5.studies.cli.topp  # noqa: F401  (registers the command)
+    from hybrid5.studies.cli import app
+
+    runner = CliRunner()
+    out = tmp_path / "traj.csv"
+    res = runner.invoke(app, ["topp", "--cycle", "--out", str(out), "--gridpoints", "200"])
+    assert res.exit_code == 0, res.output
+    assert out.exists()
+    summary = json.loads(out.with_suffix(".json").read_text())
+    assert summary["verification"]["passed"] is True
+    res = runner.invoke(app, ["topp", "--cycle", "--center", "0", "0", "-1.5", "--out",
+                              str(tmp_path / "bad.csv")])
+    assert res.exit_code == 3
+    assert not (tmp_path / "bad.csv").exists()
+    assert runner.invoke(app, ["topp", "--out", str(out)]).exit_code == 2
