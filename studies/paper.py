@@ -1,0 +1,306 @@
+r"""The seed paper's experiment and dynamic simulation, redone and checked.
+
+Wu et al. 2017 ("Kinematics and dynamics analysis of a novel five-degrees-of-freedom hybrid
+robot", Experiment and Dynamics simulation sections) move the tool from
+:math:`P_1 = (0, 0, -500\,\text{mm}, 0, 0)` to :math:`P_2 = (50, 200, -800\,\text{mm}, \pi/2,
+\pi/4)` by joint interpolation (their Fig. 9), simulate the move from the initial to the final
+posture in 0.5 s in ADAMS (Figs. 5-8) and report "0 to 600 mm/s in 0.5 s" and "maximum joint torque
+2 N·m and more".
+
+This study
+
+1. states the finding on :math:`P_1`: as a tool-tip pose it is outside the workspace of the seed's
+   own dimensions (arm 1 cannot close its loop: the platform would have to be at
+   :math:`z_0 = -0.28` m, above the highest platform position); read as the platform centre
+   :math:`O_3` (tool tip 0.22 m lower) it is reachable, and that reading runs the move;
+2. plans the move as the seed does, a joint-space interpolation over a fixed 0.5 s (a quintic
+   rest-to-rest profile: the seed does not give its profile), and computes the torques, joint
+   angles and tool speed with the exact dynamics (Figs. 6-8 redone);
+3. plans the same joint-space path time-optimally under the design's torque and speed limits;
+4. runs the seed-style move in MuJoCo driven by those torques alone (MuJoCo in the role ADAMS
+   plays in the seed) and reports how closely it follows the plan;
+5. sets the seed's claims against these numbers (under the assumed masses of ``wu2017``).
+
+:func:`run_paper` returns a :class:`PaperResult`; plotting is in :func:`plot_paper`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+
+from hybrid5.kinematics import Design, Robot
+from hybrid5.kinematics.errors import InvalidInputError
+
+#: The seed's experiment points (m, rad).
+SEED_P1 = (0.0, 0.0, -0.5, 0.0, 0.0)
+SEED_P2 = (0.05, 0.2, -0.8, math.pi / 2, math.pi / 4)
+#: The seed's simulated move time (s) and claims.
+SEED_DURATION = 0.5
+SEED_CLAIM_SPEED = 0.6  # m/s, "from 0 to 600 mm/s in 0.5 s"
+SEED_CLAIM_TORQUE = 2.0  # N·m, "maximum torque of the joint can reach 2 Nm and more"
+
+
+@dataclass(frozen=True)
+class PaperConfig:
+    """Settings of the paper study.
+
+    Attributes
+    ----------
+    design : str
+        Design name or TOML path (default ``wu2017``).
+    duration : float
+        Time of the seed-style move (s), default 0.5 as in the seed.
+    samples : int
+        Samples of the seed-style move (>= 11).
+    gridpoints : int
+        TOPP gridpoints for the time-optimal move.
+    mujoco : bool
+        Run the MuJoCo check.
+    """
+
+    design: str = "wu2017"
+    duration: float = SEED_DURATION
+    samples: int = 501
+    gridpoints: int = 400
+    mujoco: bool = True
+
+    def __post_init__(self):
+        if not (math.isfinite(self.duration) and self.duration > 0):
+            raise InvalidInputError(f"duration = {self.duration!r} s: must be finite and > 0")
+        if int(self.samples) < 11:
+            raise InvalidInputError(f"samples = {self.samples!r}: must be >= 11")
+        if int(self.gridpoints) < 20:
+            raise InvalidInputError(f"gridpoints = {self.gridpoints!r}: must be >= 20")
+
+
+def quintic_profile(duration: float, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""Rest-to-rest quintic :math:`u(t) = 10\tau^3 - 15\tau^4 + 6\tau^5`, :math:`\tau = t/T`.
+
+    Returns ``(u, u', u'')`` in (1, 1/s, 1/s²): zero velocity and acceleration at both ends, the
+    usual joint-interpolation profile of motion controllers.
+    """
+    tau = np.clip(np.asarray(t, dtype=float) / duration, 0.0, 1.0)
+    u = tau**3 * (10 - 15 * tau + 6 * tau**2)
+    ud = 30 * tau**2 * (1 - tau) ** 2 / duration
+    udd = 60 * tau * (1 - tau) * (1 - 2 * tau) / duration**2
+    return u, ud, udd
+
+
+@dataclass
+class PaperResult:
+    """What :func:`run_paper` found.
+
+    Attributes
+    ----------
+    findings : dict
+        The plain statements and numbers (JSON-ready).
+    seed_move : xarray.Dataset
+        The seed-style move: ``q, qd, qdd, tau, motor_torque`` (time x joint), ``tool_speed``,
+        ``tool_position`` (time x axis), in SI units.
+    optimal_move : xarray.Dataset or None
+        The time-optimal move along the same joint path, same variables.
+    mujoco : xarray.Dataset or None
+        MuJoCo's simulation of the seed-style move driven by its torques: ``q`` and the
+        joint and tool-tip errors against the plan.
+    """
+
+    findings: dict
+    seed_move: xr.Dataset
+    optimal_move: xr.Dataset | None = None
+    mujoco: xr.Dataset | None = None
+    config: PaperConfig = field(default_factory=PaperConfig)
+
+
+def p1_finding(robot: Robot) -> dict:
+    """The reachability of the seed's P1 read as a tool-tip pose and as the platform centre."""
+    geo = robot.design.geometry
+    tip = robot.reachability(np.array(SEED_P1))
+    z = np.linspace(-1.6, -0.2, 14001)
+    axis = np.column_stack([0 * z, 0 * z, z, 0 * z, 0 * z])
+    reach = robot.reachability(axis).reachable
+    drop = geo.L3 + geo.tool_length
+    as_platform = np.array(SEED_P1) - np.array([0.0, 0.0, drop, 0.0, 0.0])
+    platform_ok = bool(robot.reachability(as_platform).reachable[0])
+    return {
+        "p1_tool_tip_reachable": bool(tip.reachable[0]),
+        "p1_tool_tip_reason": tip.describe(0),
+        "tool_tip_z_range_on_axis_m": [float(z[reach].min()), float(z[reach].max())],
+        "p1_as_platform_reachable": platform_ok,
+        "p1_as_platform_tool_tip_m": as_platform[:3].tolist(),
+        "p1_as_platform_drive_angles_deg": np.degrees(robot.ik(as_platform)[:3]).tolist(),
+        "p2_reachable": bool(robot.reachability(np.array(SEED_P2)).reachable[0]),
+        "p2_joints_deg": np.degrees(robot.ik(np.array(SEED_P2), strict=True)).tolist(),
+        "interpretation": ("P1 is read as the platform centre O3 = (0, 0, -500 mm), i.e. the tool "
+                           f"tip at z = {as_platform[2] * 1e3:.0f} mm with alpha = beta = 0"),
+    }
+
+
+def _move_dataset(robot: Robot, t, q, qd, qdd, tau, description: str) -> xr.Dataset:
+    pts = robot.fk(q, strict=True)
+    tool_velocity = np.einsum("nij,nj->ni", robot.tool_jacobian(q)[:, :3, :], qd)
+    gear = robot.design.drives.gear_ratio
+    joint = ["theta1", "theta2", "theta3", "alpha", "beta"]
+    return xr.Dataset(
+        {
+            "q": (("time", "joint"), q, {"units": "rad", "long_name": "joint angle"}),
+            "qd": (("time", "joint"), qd, {"units": "rad/s", "long_name": "joint rate"}),
+            "qdd": (("time", "joint"), qdd, {"units": "rad/s^2", "long_name": "joint acceleration"}),
+            "tau": (("time", "joint"), tau, {"units": "N m", "long_name": "joint-side torque"}),
+            "motor_torque": (("time", "joint"), tau / gear,
+                             {"units": "N m", "long_name": "motor torque"}),
+            "tool_position": (("time", "axis"), pts[:, :3], {"units": "m", "long_name": "tool tip"}),
+            "tool_speed": (("time",), np.linalg.norm(tool_velocity, axis=1),
+                           {"units": "m/s", "long_name": "tool-tip speed"}),
+        },
+        coords={"time": ("time", t, {"units": "s"}), "joint": joint, "axis": ["x", "y", "z"]},
+        attrs={"description": description, "design": robot.design.name},
+    )
+
+
+def joint_interpolation(q_start, q_end, duration: float):
+    """The seed-style plan: ``plan(t) -> (q, qd, qdd)``, a quintic in joint space over ``duration``."""
+    q_start, span = np.asarray(q_start, dtype=float), np.asarray(q_end) - np.asarray(q_start)
+
+    def plan(t):
+        u, ud, udd = quintic_profile(duration, t)
+        return q_start + u[:, None] * span, ud[:, None] * span, udd[:, None] * span
+
+    return plan
+
+
+def seed_style_move(robot: Robot, plan, duration: float, samples: int) -> xr.Dataset:
+    """Samples of a seed-style plan with the exact inverse dynamics (the seed's Figs. 6-8)."""
+    t = np.linspace(0.0, duration, samples)
+    q, qd, qdd = plan(t)
+    tau = robot.inverse_dynamics(q, qd, qdd)
+    return _move_dataset(robot, t, q, qd, qdd, tau,
+                         f"joint interpolation (quintic) in {duration:g} s, as the seed's Fig. 9")
+
+
+def optimal_move(robot: Robot, q_start, q_end, gridpoints: int) -> xr.Dataset:
+    """Time-optimal motion along the same joint-space path (TOPP-RA, verified)."""
+    from hybrid5.optim.paths import joint_line
+    from hybrid5.optim.topp import Limits, topp
+
+    result = topp(joint_line(robot, q_start, q_end), Limits.from_design(robot.design),
+                  dynamics=robot.dynamics, n_gridpoints=gridpoints)
+    smp = result.sample(rate=2000.0)
+    ds = _move_dataset(robot, smp.t, smp.q, smp.qd, smp.qdd, smp.tau,
+                       "time-optimal along the same joint path (TOPP-RA)")
+    ds.attrs.update(duration=result.duration, status=result.status.value,
+                    verification_max_ratio=result.verification.max_violation,
+                    binding=", ".join(sorted(set(result.binding))))
+    return ds
+
+
+def mujoco_replay(robot: Robot, plan, duration: float) -> xr.Dataset:
+    """MuJoCo simulation of a plan driven by its own torques (feed-forward, no feedback)."""
+    from hybrid5.kinematics.mjcf import MujocoModel, simulate_feedforward
+
+    run = simulate_feedforward(MujocoModel(robot.design), plan, duration, robot.dynamics)
+    return xr.Dataset(
+        {"q": (("time", "joint"), run.q, {"units": "rad", "long_name": "simulated joint angle"}),
+         "joint_error": (("time",), run.joint_error,
+                         {"units": "rad", "long_name": "max |q_sim - q_plan|"}),
+         "tool_error": (("time",), run.tool_error, {"units": "m", "long_name": "|P_sim - P_plan|"})},
+        coords={"time": ("time", run.t, {"units": "s"}),
+                "joint": ["theta1", "theta2", "theta3", "alpha", "beta"]},
+    )
+
+
+def run_paper(config: PaperConfig | None = None) -> PaperResult:
+    """Run the whole study (see the module docstring) and return its data and findings."""
+    config = config or PaperConfig()
+    robot = Robot(Design.load(config.design))
+    findings = p1_finding(robot)
+    start = np.array(findings["p1_as_platform_tool_tip_m"] + [0.0, 0.0])
+    q_start = robot.ik(start, strict=True)
+    q_end = robot.ik(np.array(SEED_P2), strict=True)
+    plan = joint_interpolation(q_start, q_end, config.duration)
+    seed = seed_style_move(robot, plan, config.duration, config.samples)
+    peak_tau = np.abs(seed["tau"].values).max(axis=0)
+    peak_motor = np.abs(seed["motor_torque"].values).max(axis=0)
+    limit = robot.design.drives.peak_torque
+    findings.update({
+        "seed_move_duration_s": config.duration,
+        "seed_move_peak_tool_speed_m_s": float(seed["tool_speed"].max()),
+        "seed_claim_speed_m_s": SEED_CLAIM_SPEED,
+        "seed_move_peak_joint_torque_N_m": peak_tau.tolist(),
+        "seed_move_peak_motor_torque_N_m": peak_motor.tolist(),
+        "seed_claim_torque_N_m": SEED_CLAIM_TORQUE,
+        "seed_move_peak_torque_over_limit": (peak_tau / limit).tolist(),
+    })
+    optimal = optimal_move(robot, q_start, q_end, config.gridpoints)
+    findings.update({
+        "optimal_duration_s": float(optimal.attrs["duration"]),
+        "optimal_binding": optimal.attrs["binding"],
+        "optimal_peak_tool_speed_m_s": float(optimal["tool_speed"].max()),
+        "optimal_speedup": config.duration / float(optimal.attrs["duration"]),
+    })
+    replay = None
+    if config.mujoco:
+        replay = mujoco_replay(robot, plan, config.duration)
+        findings.update({
+            "mujoco_max_joint_error_rad": float(replay["joint_error"].max()),
+            "mujoco_max_tool_error_m": float(replay["tool_error"].max()),
+        })
+    return PaperResult(findings=findings, seed_move=seed, optimal_move=optimal, mujoco=replay,
+                       config=config)
+
+
+def plot_paper(result: PaperResult):
+    """Figures of the study: ``{"paper_torques": fig, "paper_angles": fig, "paper_speed": fig}``.
+
+    The seed's Figs. 6 (torques), 7 (angles) and 8 (tool speed) redone, with the time-optimal
+    move beside the seed-style one. Returns matplotlib figures; nothing is shown or saved.
+    """
+    from matplotlib.figure import Figure
+
+    seed, opt = result.seed_move, result.optimal_move
+    names = [r"$\theta_1$", r"$\theta_2$", r"$\theta_3$", r"$\alpha$", r"$\beta$"]
+    figs = {}
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    axes = fig.subplots(1, 2, sharey=False)
+    for ax, ds in zip(axes, (seed, opt), strict=True):
+        if ds is None:
+            continue
+        for j, n in enumerate(names):
+            ax.plot(ds["time"], ds["motor_torque"][:, j], label=n)
+        ax.set(xlabel="time (s)", ylabel="motor torque (N·m)", title=ds.attrs["description"])
+        ax.axhline(result.findings["seed_claim_torque_N_m"], color="k", ls=":", lw=0.8)
+        ax.grid(alpha=0.3)
+    axes[0].legend(ncol=5, fontsize=8)
+    figs["paper_torques"] = fig
+
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    axes = fig.subplots(1, 2, sharey=True)
+    for ax, ds in zip(axes, (seed, opt), strict=True):
+        if ds is None:
+            continue
+        for j, n in enumerate(names):
+            ax.plot(ds["time"], np.degrees(ds["q"][:, j]), label=n)
+        ax.set(xlabel="time (s)", ylabel="joint angle (deg)", title=ds.attrs["description"])
+        ax.grid(alpha=0.3)
+    if result.mujoco is not None:
+        for j in range(5):
+            axes[0].plot(result.mujoco["time"], np.degrees(result.mujoco["q"][:, j]), "k:", lw=1)
+        axes[0].plot([], [], "k:", label="MuJoCo, driven by these torques")
+    axes[0].legend(ncol=3, fontsize=8)
+    figs["paper_angles"] = fig
+
+    fig = Figure(figsize=(6, 4), layout="constrained")
+    ax = fig.subplots()
+    for ds, style in ((seed, "-"), (opt, "--")):
+        if ds is not None:
+            ax.plot(ds["time"], ds["tool_speed"] * 1e3, style, label=ds.attrs["description"])
+    ax.axhline(result.findings["seed_claim_speed_m_s"] * 1e3, color="k", ls=":",
+               label="seed's claim, 600 mm/s")
+    ax.set(xlabel="time (s)", ylabel="tool-tip speed (mm/s)", title="tool speed (seed's Fig. 8)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    figs["paper_speed"] = fig
+    return figs
