@@ -722,7 +722,7 @@ def topp(joint_path: JointPath, limits: Limits, *, dynamics=None, gridpoints=Non
     max_refinements : int
         Rounds of refinement allowed.
     verify_density, verify_tol : int, float
-        Samples per interval and allowed relative excess of the check (10, 0.01).
+        Samples per interval (ends included) and allowed relative excess of the check (11, 0.01).
 
     Returns
     -------

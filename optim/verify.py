@@ -28,8 +28,8 @@ __all__ = ["LimitCheck", "Verification", "verify_parameterization"]
 
 #: Default tolerance of the check: a limit may be exceeded by at most 1 % between gridpoints.
 VERIFY_TOL = 0.01
-#: Default samples per interval (both ends included): 10x the gridpoint density.
-VERIFY_DENSITY = 10
+#: Default samples per interval (both ends included): 10 sub-intervals, 10x the gridpoint density.
+VERIFY_DENSITY = 11
 
 
 @dataclass(frozen=True)
@@ -124,7 +124,7 @@ def verify_parameterization(joint_path, s_grid, x_grid, limits, dynamics=None, *
         With ``inverse_dynamics(q, qd, qdd) -> tau`` ((n, 5) arrays); needed when
         ``limits.joint_torque`` is set.
     density : int
-        Samples per interval, ends included (>= 2; default 10).
+        Samples per interval, ends included (>= 2; default 11, i.e. 10 sub-intervals).
     tol : float
         Allowed relative excess (default 0.01).
 
