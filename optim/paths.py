@@ -43,10 +43,12 @@ from .status import InfeasibleError
 
 __all__ = [
     "Arc",
+    "JointLine",
     "JointPath",
     "Line",
     "ToolPath",
     "arc",
+    "joint_line",
     "line",
     "standard_cycle",
     "waypoint_path",
@@ -513,3 +515,86 @@ class JointPath:
             raise InvalidInputError(f"order = {order!r}: expected 0, 1 or 2")
         out = self.evaluate(s, side=side)[order]
         return out[0] if np.ndim(s) == 0 else out
+
+
+class _TipOfJointLine:
+    """Tool-tip position and its ``s``-derivatives along a joint-space line (by AD of the FK)."""
+
+    def __init__(self, robot: Robot, start: np.ndarray, direction: np.ndarray, length: float):
+        q, dq = ca.SX.sym("q", 5), ca.SX.sym("dq", 5)
+        tip = robot.symbolic.fk(q)[:3]
+        first = ca.jtimes(tip, q, dq)
+        self._function = ca.Function("joint_line_tip", [q, dq], [tip, first, ca.jtimes(first, q, dq)])
+        self.start, self.direction, self.length = start, direction, length
+        self.breakpoints = np.array([0.0, length])
+        self.stops: tuple[float, ...] = ()
+
+    def tip(self, s, order: int = 0, *, side: str = "right") -> np.ndarray:
+        ss = np.atleast_1d(np.asarray(s, dtype=float))
+        q = self.start + ss[:, None] * self.direction
+        out = self._function.map(ss.shape[0])(q.T, np.tile(self.direction, (ss.shape[0], 1)).T)
+        value = np.asarray(out[order]).T
+        return value[0] if np.ndim(s) == 0 else value
+
+
+class JointLine(JointPath):
+    r"""A straight line in joint space, :math:`q(s) = q_0 + s\,\hat d`, :math:`s \in [0, |q_1 - q_0|]`.
+
+    The path the seed paper's controller follows between two poses (joint interpolation, its
+    Fig. 9). The parameter is the joint-space arc length (rad, all five joints in one Euclidean
+    metric); :math:`q' = \hat d = (q_1 - q_0)/|q_1 - q_0|`, :math:`q'' = 0`. The tool tip and its
+    derivatives come from the closed-form FK by CasADi AD (``tool_path.tip``), so the TOPP layer's
+    tool limits apply unchanged.
+
+    Raises
+    ------
+    InvalidInputError
+        Non-finite or wrongly shaped joints, or ``q_start == q_end``.
+    InfeasibleError
+        When the line leaves the workspace (checked every ``WORKSPACE_CHECK_STEP`` rad of ``s``).
+    """
+
+    def __init__(self, robot: Robot, q_start, q_end):
+        if not isinstance(robot, Robot):
+            raise InvalidInputError(f"robot: expected a Robot, got {type(robot).__name__}")
+        ends = []
+        for name, value in (("q_start", q_start), ("q_end", q_end)):
+            arr = np.asarray(value, dtype=float)
+            if arr.shape != (5,) or not np.isfinite(arr).all():
+                raise InvalidInputError(f"{name} = {value!r}: expected 5 finite joint values (rad)")
+            ends.append(arr)
+        span = ends[1] - ends[0]
+        length = float(np.linalg.norm(span))
+        if length <= GEOMETRIC_TOL:
+            raise InvalidInputError(f"q_start and q_end coincide (|q_end - q_start| = {length:.3g} rad)")
+        self.robot = robot
+        self.q_start, self.q_end = ends
+        self._direction = span / length
+        self.tool_path = _TipOfJointLine(robot, self.q_start, self._direction, length)
+        n = max(2, math.ceil(length / WORKSPACE_CHECK_STEP) + 1)
+        self.check_workspace(np.linspace(0.0, length, n))
+
+    @property
+    def length(self) -> float:
+        return self.tool_path.length
+
+    def check_workspace(self, s: np.ndarray) -> None:
+        """Raise :class:`InfeasibleError` at the first ``s`` whose joints are unreachable."""
+        verdict = self.robot.joint_reachability(self.q_start + s[:, None] * self._direction)
+        if not verdict.reachable.all():
+            r = int(np.argmin(verdict.reachable))
+            which = f"workspace ({verdict.describe(r)})"
+            raise InfeasibleError(f"joint line leaves the workspace at s = {s[r]:.6g} rad of "
+                                  f"{self.length:.6g} rad: {which}", where=float(s[r]),
+                                  which=which, index=r)
+
+    def evaluate(self, s, *, side: str = "right") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q, q', q'')`` at ``s`` (n,), each (n, 5): rad, rad/rad, rad/rad²."""
+        ss = np.atleast_1d(np.asarray(s, dtype=float))
+        q = self.q_start + ss[:, None] * self._direction
+        return q, np.tile(self._direction, (ss.shape[0], 1)), np.zeros_like(q)
+
+
+def joint_line(robot: Robot, q_start, q_end) -> JointLine:
+    """The straight joint-space path from ``q_start`` to ``q_end`` (see :class:`JointLine`)."""
+    return JointLine(robot, q_start, q_end)

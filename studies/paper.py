@@ -192,7 +192,7 @@ def optimal_move(robot: Robot, q_start, q_end, gridpoints: int) -> xr.Dataset:
     ds = _move_dataset(robot, smp.t, smp.q, smp.qd, smp.qdd, smp.tau,
                        "time-optimal along the same joint path (TOPP-RA)")
     ds.attrs.update(duration=result.duration, status=result.status.value,
-                    verification_max_ratio=result.verification.max_violation,
+                    verification_max_excess=result.verification.max_violation,
                     binding=", ".join(sorted(set(result.binding))))
     return ds
 

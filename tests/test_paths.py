@@ -7,10 +7,12 @@ import math
 import numpy as np
 import pytest
 
+from hybrid5.kinematics import Design, Robot
 from hybrid5.kinematics.errors import InvalidInputError
 from hybrid5.optim.paths import (
     JointPath,
     arc,
+    joint_line,
     line,
     standard_cycle,
     waypoint_path,
@@ -185,3 +187,58 @@ def test_path_leaving_the_workspace_raises_naming_where(robot):
     # the reported point is unreachable and a point 1 mm before it is reachable
     assert not robot.reachability(p(err.where)).reachable[0]
     assert robot.reachability(p(err.where - 1e-3)).reachable[0]
+
+
+# --- the joint-space line (the seed's joint interpolation) ----------------------------------------
+
+
+def test_joint_line_tip_derivatives_match_finite_differences():
+
+    robot = Robot(Design.load("wu2017"))
+    q0 = robot.ik(np.array([0.0, 0.0, -0.72, 0.0, 0.0]))
+    q1 = robot.ik(np.array([0.05, 0.2, -0.8, np.pi / 2, np.pi / 4]))
+    path = joint_line(robot, q0, q1)
+    s = np.linspace(0.01, path.length - 0.01, 7)
+    q, dq, ddq = path.evaluate(s)
+    np.testing.assert_allclose(q[0] + (s - s[0])[:, None] * dq[0], q, atol=1e-15)
+    assert np.all(ddq == 0.0)
+    np.testing.assert_allclose(path.tool_path.tip(s), robot.fk(q)[:, :3], atol=1e-15)
+    h = 1e-5
+    for order in (1, 2):
+        fd = (path.tool_path.tip(s + h, order - 1) - path.tool_path.tip(s - h, order - 1)) / (2 * h)
+        np.testing.assert_allclose(path.tool_path.tip(s, order), fd, rtol=0, atol=1e-8)
+
+
+def test_joint_line_topp_matches_the_trapezoid_closed_form():
+    # With joint speed and acceleration limits only, the time-optimal motion along a joint line is
+    # a trapezoid in s: V = min_j v_j/|d_j|, A = min_j a_j/|d_j|, T = L/V + V/A when L >= V^2/A,
+    # else a triangle, T = 2 sqrt(L/A). Both cases are run.
+    from hybrid5.optim.topp import Limits, topp
+
+    robot = Robot(Design.load("wu2017"))
+    q0 = robot.ik(np.array([-0.1, 0.05, -0.85, -0.3, 0.0]))
+    q1 = robot.ik(np.array([0.15, -0.1, -0.9, 0.4, 1.0]))
+    path = joint_line(robot, q0, q1)
+    speed = robot.design.drives.max_speed
+    d = np.abs(q1 - q0) / path.length
+    shapes = []
+    for acc in (np.array([40.0, 40.0, 40.0, 60.0, 60.0]), np.array([150.0] * 3 + [200.0] * 2)):
+        v, a = np.min(speed / d), np.min(acc / d)
+        trapezoid = path.length >= v**2 / a
+        shapes.append(trapezoid)
+        expected = path.length / v + v / a if trapezoid else 2.0 * math.sqrt(path.length / a)
+        result = topp(path, Limits(joint_speed=speed, joint_acceleration=acc), n_gridpoints=2000)
+        assert result.duration == pytest.approx(expected, rel=1e-6)
+    assert shapes == [False, True]
+
+
+def test_joint_line_rejects_bad_ends():
+
+    robot = Robot(Design.load("wu2017"))
+    q0 = robot.ik(np.array([0.0, 0.0, -0.9, 0.0, 0.0]))
+    with pytest.raises(InvalidInputError, match="coincide"):
+        joint_line(robot, q0, q0)
+    with pytest.raises(InvalidInputError, match="q_end"):
+        joint_line(robot, q0, [0.0, np.nan, 0.0, 0.0, 0.0])
+    with pytest.raises(InfeasibleError, match="joint line leaves the workspace"):
+        joint_line(robot, q0, q0 + np.array([2.0, 0.0, 0.0, 0.0, 0.0]))
