@@ -473,6 +473,9 @@ class JointPath:
         self.check_workspace(np.union1d(np.linspace(0.0, tool_path.length, n),
                                         tool_path.breakpoints))
 
+    #: Unit of the path parameter ``s``: the tool path's arc length.
+    s_unit = "m"
+
     @property
     def length(self) -> float:
         return self.tool_path.length
@@ -553,6 +556,8 @@ class JointLine(JointPath):
     InfeasibleError
         When the line leaves the workspace (checked every ``WORKSPACE_CHECK_STEP`` rad of ``s``).
     """
+
+    s_unit = "rad"
 
     def __init__(self, robot: Robot, q_start, q_end):
         if not isinstance(robot, Robot):

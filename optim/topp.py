@@ -838,25 +838,31 @@ def plot_phase_plane(result: ToppResult, ax=None):
     ax.plot(result.s, result.sd, color="tab:blue", label="time-optimal profile")
     for b in result.joint_path.breakpoints[1:-1]:
         ax.axvline(b, color="0.8", lw=0.8)
-    ax.set_xlabel("path position s (m)")
-    ax.set_ylabel("path speed ds/dt (m/s)")
+    unit = result.joint_path.s_unit
+    ax.set_xlabel(f"path position s ({unit})")
+    ax.set_ylabel(f"path speed ds/dt ({unit}/s)")
     ax.legend()
     return ax
 
 
 def plot_torques(result: ToppResult, ax=None, *, rate: float = 1000.0):
-    """Joint torques over time against their limits (dashed)."""
+    """Joint torques over time as fractions of their limits (the limits are the lines at +-1)."""
     ax = _axes(ax)
     smp = result.sample(rate)
+    limits = result.limits.joint_torque
+    scale = np.ones(5) if limits is None else np.asarray(limits)
     for j, name in enumerate(JOINT_NAMES):
-        line, = ax.plot(smp.t, smp.tau[:, j], label=name)
-        if result.limits.joint_torque is not None:
-            lim = result.limits.joint_torque[j]
-            ax.axhline(lim, color=line.get_color(), ls="--", lw=0.8)
-            ax.axhline(-lim, color=line.get_color(), ls="--", lw=0.8)
+        label = name if limits is None else f"{name} (limit {scale[j]:.4g} N·m)"
+        ax.plot(smp.t, smp.tau[:, j] / scale[j], label=label)
+    if limits is not None:
+        for sign in (1.0, -1.0):
+            ax.axhline(sign, color="k", ls="--", lw=0.8)
+        ax.set_ylim(-1.2, 1.35)
+        ax.set_ylabel("joint torque / its limit (-)")
+    else:
+        ax.set_ylabel("joint torque (N·m)")
     ax.set_xlabel("time t (s)")
-    ax.set_ylabel("joint torque (N·m)")
-    ax.legend(ncol=5, fontsize="small")
+    ax.legend(ncol=2, fontsize="x-small", loc="upper center")
     return ax
 
 

@@ -261,6 +261,7 @@ def plot_paper(result: PaperResult):
     from matplotlib.figure import Figure
 
     seed, opt = result.seed_move, result.optimal_move
+    peak = float(Design.load(result.config.design).drives.motor_peak_torque[0])
     names = [r"$\theta_1$", r"$\theta_2$", r"$\theta_3$", r"$\alpha$", r"$\beta$"]
     figs = {}
     fig = Figure(figsize=(11, 4.2), layout="constrained")
@@ -271,9 +272,13 @@ def plot_paper(result: PaperResult):
         for j, n in enumerate(names):
             ax.plot(ds["time"], ds["motor_torque"][:, j], label=n)
         ax.set(xlabel="time (s)", ylabel="motor torque (N·m)", title=ds.attrs["description"])
-        ax.axhline(result.findings["seed_claim_torque_N_m"], color="k", ls=":", lw=0.8)
+        ax.axhline(result.findings["seed_claim_torque_N_m"], color="k", ls=":", lw=0.8,
+                   label="seed's 2 N·m")
+        for sign in (1, -1):
+            ax.axhline(sign * peak, color="k", ls="--", lw=0.8,
+                       label="drive-arm motor peak" if sign > 0 else None)
         ax.grid(alpha=0.3)
-    axes[0].legend(ncol=5, fontsize=8)
+        ax.legend(ncol=4, fontsize=7)
     figs["paper_torques"] = fig
 
     fig = Figure(figsize=(11, 4.2), layout="constrained")
