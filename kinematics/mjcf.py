@@ -30,6 +30,7 @@ to the hybrid5 joints :math:`\theta_i, \alpha, \beta` and platform coordinates.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -42,6 +43,11 @@ from .design import JOINT_NAMES, Design
 from .dynamics import GRAVITY
 from .errors import DesignError, InvalidInputError
 from .robot import Robot, _as_rows
+
+# MuJoCo picks its OpenGL backend when first imported: without a display, render off screen
+# through EGL (Mesa's, present on the toolkit's machines) unless the user chose a backend.
+if "DISPLAY" not in os.environ:
+    os.environ.setdefault("MUJOCO_GL", "egl")
 
 #: Relative axial inertia of the forearm rods (see the module notes).
 AXIAL_INERTIA_RATIO = 1e-3
@@ -179,8 +185,13 @@ class MujocoModel:
             '    <flag contact="disable"/>',
             '  </option>',
             '  <default><geom contype="0" conaffinity="0" rgba="0.7 0.7 0.75 1"/></default>',
+            # for viewing only: a light sky, a bright headlight, a light from the side
+            '  <visual><headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/></visual>',
+            '  <asset><texture type="skybox" builtin="gradient" rgb1="1 1 1" rgb2="0.75 0.8 0.88" '
+            'width="64" height="64"/></asset>',
             '  <worldbody>',
             '    <light pos="0 0 1.5" dir="0 0 -1"/>',
+            '    <light pos="1.5 -1.5 0" dir="-1 1 -0.5" diffuse="0.4 0.4 0.4"/>',
             f'    <geom name="base" type="cylinder" size="{g.R * 1.2!r} 0.01" pos="0 0 0.01"/>',
         ]
         platform_c = []
@@ -218,13 +229,14 @@ class MujocoModel:
             f'      <inertial pos="0 0 0" mass="{b.platform_mass!r}" '
             f'diaginertia="{_fmt([b.platform_mass * g.r**2 / 4] * 3)}"/>',
             f'      <geom type="cylinder" size="{g.r * 1.2!r} 0.01" rgba="0.8 0.5 0.3 1"/>',
+            f'      <geom type="capsule" fromto="0 0 0 0 0 {-g.L3!r}" size="0.01"/>',
             *(f'      <site name="platform_c{i + 1}" pos="{_fmt(platform_c[i] - p_ref)}"/>'
               for i in range(3)),
             f'      <body name="swing" pos="0 0 {-g.L3!r}">',
             f'        <joint name="alpha" type="hinge" axis="0 1 0" ref="0" {joint_attrs(3)}/>',
             f'        <inertial pos="0 0 {-b.swing_com!r}" mass="{b.swing_mass!r}" '
             f'diaginertia="{_fmt([b.swing_inertia_com] * 3)}"/>',
-            f'        <geom type="capsule" fromto="0 0 0 0 0 {g.L3!r}" size="0.01"/>',
+            '        <geom type="sphere" size="0.018" rgba="0.8 0.5 0.3 1"/>',
             '        <body name="tool" quat="0 1 0 0">',
             f'          <joint name="beta" type="hinge" axis="0 0 1" ref="0" {joint_attrs(4)}/>',
             f'          <inertial pos="0 0 {tool_com!r}" mass="{tool_mass!r}" diaginertia='
@@ -427,3 +439,26 @@ def simulate_feedforward(model: MujocoModel, plan, duration: float, dynamics) ->
     robot = model.robot
     tool = np.linalg.norm(robot.fk(q)[:, :3] - robot.fk(q_plan)[:, :3], axis=1)
     return FeedforwardRun(t, q, qd, q_plan, np.abs(q - q_plan).max(axis=1), tool)
+
+
+def render(model: MujocoModel, q, *, width: int = 640, height: int = 480, azimuth: float = 135.0,
+           elevation: float = -10.0, distance: float = 1.5) -> np.ndarray:
+    """An RGB picture (height, width, 3) uint8 of the robot at joints ``q``, rendered by MuJoCo.
+
+    Off screen through EGL when there is no display (``MUJOCO_GL=egl``, set when this module is
+    imported unless MuJoCo was imported before or the user chose a backend); the free camera
+    looks at the middle of the robot from ``azimuth`` and ``elevation`` (deg) at ``distance`` (m).
+    """
+    import mujoco
+
+    state = model.state(q, np.zeros(5))
+    m = model.model
+    data = mujoco.MjData(m)
+    data.qpos[:] = state.qpos
+    mujoco.mj_forward(m, data)
+    camera = mujoco.MjvCamera()
+    camera.lookat[:] = (0.0, 0.0, -0.4 * (model.design.geometry.L1 + model.design.geometry.L2))
+    camera.azimuth, camera.elevation, camera.distance = azimuth, elevation, distance
+    with mujoco.Renderer(m, height, width) as renderer:
+        renderer.update_scene(data, camera)
+        return renderer.render().copy()

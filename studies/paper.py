@@ -253,10 +253,11 @@ def run_paper(config: PaperConfig | None = None) -> PaperResult:
 
 
 def plot_paper(result: PaperResult):
-    """Figures of the study: ``{"paper_torques": fig, "paper_angles": fig, "paper_speed": fig}``.
+    """Figures of the study: ``paper_torques``, ``paper_angles``, ``paper_speed``, ``paper_postures``.
 
-    The seed's Figs. 6 (torques), 7 (angles) and 8 (tool speed) redone, with the time-optimal
-    move beside the seed-style one. Returns matplotlib figures; nothing is shown or saved.
+    The seed's Figs. 5 (postures, rendered by MuJoCo), 6 (torques), 7 (angles) and 8 (tool
+    speed) redone, with the time-optimal move beside the seed-style one. Returns matplotlib
+    figures; nothing is shown or saved.
     """
     from matplotlib.figure import Figure
 
@@ -308,4 +309,18 @@ def plot_paper(result: PaperResult):
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     figs["paper_speed"] = fig
+
+    # the seed's Fig. 5: initial and final posture, rendered by MuJoCo from the exported model
+    from hybrid5.kinematics.mjcf import MujocoModel, render
+
+    model = MujocoModel(Design.load(result.config.design))
+    fig = Figure(figsize=(10, 4.2), layout="constrained")
+    q = seed["q"].values
+    for ax, row, title in zip(fig.subplots(1, 2), (q[0], q[-1]),
+                              ("initial posture (P1 read as platform centre)", "final posture P2"),
+                              strict=True):
+        ax.imshow(render(model, row))
+        ax.set_axis_off()
+        ax.set_title(title)
+    figs["paper_postures"] = fig
     return figs

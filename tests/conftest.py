@@ -2,6 +2,13 @@
 
 from __future__ import annotations
 
+import os
+
+# MuJoCo picks its OpenGL backend at its first import (some test modules import it first):
+# off-screen EGL on machines without a display, as hybrid5.kinematics.mjcf does.
+if "DISPLAY" not in os.environ:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, settings

@@ -77,8 +77,11 @@ def test_mujoco_follows_the_seed_move(result):
 
 def test_plots_have_labels(result):
     figs = paper.plot_paper(result)
-    assert set(figs) == {"paper_torques", "paper_angles", "paper_speed"}
-    for fig in figs.values():
+    assert set(figs) == {"paper_torques", "paper_angles", "paper_speed", "paper_postures"}
+    # the rendered postures are pictures of something, not a blank frame
+    image = figs["paper_postures"].axes[0].images[0].get_array()
+    assert image.std() > 5
+    for fig in (figs[k] for k in ("paper_torques", "paper_angles", "paper_speed")):
         for ax in fig.axes:
             assert "(" in ax.get_xlabel()
             assert "(" in ax.get_ylabel()
