@@ -116,7 +116,7 @@ FEASIBILITY_TOL = 1e-7
 OFFSET_CLEARANCE = 1e-3
 #: IPOPT options shared by every solve.
 IPOPT_OPTIONS = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                 "ipopt.tol": 1e-9, "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 500,
+                 "ipopt.tol": 1e-9, "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 300,
                  "ipopt.bound_relax_factor": 0.0, "ipopt.mu_strategy": "adaptive"}
 #: Every sampled constraint is imposed with this much to spare, so that IPOPT's residual
 #: infeasibility (<= ``constr_viol_tol``) never shows as a violation in the numpy check.
@@ -688,7 +688,7 @@ class KinematicNLP:
         return np.concatenate([x0, u0, tail])
 
     def solve(self, start: Mapping[str, float] | None = None) -> SynthesisResult:
-        """Solve from ``start`` (varied variables by name; default the base design's values).
+        """Solve from ``start`` (varied variables by name; default :func:`default_start`).
 
         Raises
         ------
