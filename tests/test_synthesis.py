@@ -201,3 +201,56 @@ def test_workspace_out_of_every_design_is_infeasible():
 def test_start_outside_bounds_is_refused(problem):
     with pytest.raises(InvalidInputError, match=r"start\['L1'\] = 2.0: outside its bounds"):
         sy.solve_kinematic(problem, {"R-r": 0.05, "L1": 2.0, "L2": 0.7})
+
+
+# --- the study and the command line -------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def cli():
+    from typer.testing import CliRunner
+
+    from hybrid5.studies.cli import app
+    from hybrid5.studies.cli import synthesis as _synthesis  # noqa: F401  (registers `synth`)
+
+    return lambda *args: CliRunner().invoke(app, ["synth", *args])
+
+
+def test_cli_writes_a_loadable_design_and_a_summary(cli, tmp_path, optimum):
+    import json
+
+    out = tmp_path / "run"
+    res = cli("--workspace", "0.3", "0.2", "-0.70", "--kmin", "0.3", "--vary", "L1,L2,R-r",
+              "--points", "4", "--starts", "0", "--pareto", "", "--confirm-resolution", "0.1",
+              "--out", str(out))
+    assert res.exit_code == 0, res.output
+    assert "L1 + L2 = 0.8794" in res.output
+    design = Design.load(out / "design.toml")
+    assert pytest.approx(optimum.objective, rel=1e-9) == design.geometry.L1 + design.geometry.L2
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["optimum"]["status"] == "optimal"
+    assert summary["recheck"]["passed"]
+    assert summary["sweep"]["n_designs"] == 64
+    assert summary["workspace_confirmation"]["confirmed"]
+    assert (out / "synthesis.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(("args", "match"), [
+    (("--vary", "L1,L9"), "unknown design variable"),
+    (("--workspace", "-0.3", "0.2", "-0.7"), "radius = -0.3 m: must be > 0"),
+    (("--kmin", "1.5"), "k_min = 1.5"),
+    (("--problem", "dynamic"), "--problem = 'dynamic'"),
+])
+def test_cli_bad_input_exits_2(cli, tmp_path, args, match):
+    res = cli(*args, "--out", str(tmp_path / "bad"))
+    assert res.exit_code == 2
+    assert match in res.output
+    assert not (tmp_path / "bad").exists()
+
+
+def test_cli_infeasible_exits_4_and_writes_no_design(cli, tmp_path):
+    res = cli("--workspace", "2.5", "0.2", "-0.7", "--points", "0", "--starts", "0",
+              "--pareto", "", "--confirm-resolution", "0", "--out", str(tmp_path / "inf"))
+    assert res.exit_code == 4
+    assert "infeasible" in res.output
+    assert not (tmp_path / "inf" / "design.toml").exists()
