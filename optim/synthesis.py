@@ -64,7 +64,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from hybrid5.kinematics import delta
+from hybrid5.kinematics import delta, wrist
 from hybrid5.kinematics.design import Design
 from hybrid5.kinematics.errors import DesignError, InvalidInputError
 from hybrid5.kinematics.robot import Robot
@@ -679,11 +679,12 @@ class KinematicNLP:
         except DesignError:
             robot = None
         if robot is not None:
-            sv = robot.singular_values(robot.ik(self.poses)) / full["L1"]
-            ok = np.isfinite(sv).all(axis=1)
-            u0[ok] = 1.2 * sv[ok, 0] ** 2
+            joints = robot.ik(self.poses)  # NaN rows where a limit fails at the start
+            ok = np.isfinite(joints).all(axis=1)
             if ok.any():
-                k0 = float(np.min(sv[ok, 2] / sv[ok, 0]))
+                sv = robot.singular_values(joints[ok]) / full["L1"]
+                u0[ok] = 1.2 * sv[:, 0] ** 2
+                k0 = float(np.min(sv[:, 2] / sv[:, 0]))
         tail = [min(max(k0, 0.0), 1.0)] if problem.objective == "conditioning" else []
         return np.concatenate([x0, u0, tail])
 
@@ -768,7 +769,10 @@ def _n_unassembled(problem: KinematicProblem, values: Mapping[str, float], poses
         robot = Robot(design_with(problem.design, full))
     except DesignError:
         return len(poses)
-    return int(np.sum(robot.reachability(poses).reason == 1))  # Reason.ASSEMBLY
+    g = robot.design.geometry
+    platform = wrist.platform_from_tip(tuple(poses[:, :3].T), poses[:, 3], g.L3, g.tool_length)
+    thetas = robot.ik_platform(np.column_stack(platform))  # NaN where an arm cannot close
+    return int(np.sum(~np.isfinite(thetas).all(axis=1)))
 
 
 def latin_hypercube(bounds: Mapping[str, tuple[float, float]], n: int, seed: int) -> np.ndarray:

@@ -254,3 +254,20 @@ def test_cli_infeasible_exits_4_and_writes_no_design(cli, tmp_path):
     assert res.exit_code == 4
     assert "infeasible" in res.output
     assert not (tmp_path / "inf" / "design.toml").exists()
+
+
+def test_initial_guess_at_a_start_violating_limits(problem):
+    """Where some samples break the drive range (NaN IK rows) the guess stays finite and u
+    bounds sigma_max^2 of J_p / L1 at the samples that are reachable."""
+    poses = problem.workspace.samples(1)
+    start = {"R-r": 0.1, "L1": 0.3, "L2": 0.7}
+    assert sy._n_unassembled(problem, start, poses) == 0
+    assert sy.evaluate_values(problem, start, poses).n_unreachable > 0
+    w0 = sy.KinematicNLP(problem).initial_guess(start)
+    assert np.isfinite(w0).all()
+    np.testing.assert_array_equal(w0[:3], [0.1, 0.3, 0.7])
+    robot = Robot(sy.design_with(WU, start))
+    joints = robot.ik(poses)
+    ok = np.isfinite(joints).all(axis=1)
+    sv = robot.singular_values(joints[ok]) / 0.3
+    np.testing.assert_allclose(w0[3:][ok], 1.2 * sv[:, 0] ** 2, rtol=1e-12)
