@@ -82,6 +82,11 @@ def arm_ik(p, arm: int, offset, L1, L2, *, elbow_out: bool = True):
     return theta, ratio
 
 
+def arm_angles(p, offset, L1, L2, *, elbow_out: bool = True):
+    """:func:`arm_ik` of the three arms: a tuple of three ``(theta, ratio)`` pairs."""
+    return tuple(arm_ik(p, i, offset, L1, L2, elbow_out=elbow_out) for i in range(3))
+
+
 def virtual_elbow(theta, arm: int, offset, L1):
     """Virtual elbow ``S_i = B_i - r u_i`` (m) as a 3-tuple, for drive angle ``theta``."""
     return virtual_elbow_trig(op.cos(theta), op.sin(theta), arm, offset, L1)

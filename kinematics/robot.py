@@ -120,6 +120,44 @@ def _branch_flag(branch: str) -> bool:
     return branch == "elbow_out"
 
 
+def reachability_margins(p, thetas, ratios, alpha, limits, L2):
+    """Reachability margins (>= 0 when met) in checking order, with their ``(arm, Reason)``.
+
+    One formula for numpy batches and CasADi (geometry and limits may be symbols). Per arm:
+    assembly ``1 - |K/rho|`` (:func:`.delta.arm_ik`), ``theta_i - theta_min``,
+    ``theta_max - theta_i`` (rad) and the cone ``sin(cone) - |h_i·p| / L2`` (dimensionless;
+    ``Robot._excess`` turns a failing one into rad); then the swing range (rad).
+
+    Parameters
+    ----------
+    p : 3-tuple
+        Platform centre (m).
+    thetas, ratios : 3-tuples
+        Drive angles (rad) and the arms' ``K/rho`` (:func:`.delta.arm_angles`).
+    alpha : like the components
+        Swing angle (rad).
+    limits : Limits
+        The design's joint ranges (or an object with the same attributes).
+    L2 : float or symbol
+        Forearm length (m).
+    """
+    sin_cone = op.sin(limits.cone)
+    margins, labels = [], []
+    for i in range(3):
+        c, s = delta.ARM_DIRECTIONS[i]
+        margins += [
+            1.0 - op.fabs(ratios[i]),
+            thetas[i] - limits.theta_min,
+            limits.theta_max - thetas[i],
+            sin_cone - op.fabs(-s * p[0] + c * p[1]) / L2,
+        ]
+        labels += [(i + 1, Reason.ASSEMBLY), (i + 1, Reason.DRIVE_MIN),
+                   (i + 1, Reason.DRIVE_MAX), (i + 1, Reason.CONE)]
+    margins += [alpha - limits.alpha_min, limits.alpha_max - alpha]
+    labels += [(0, Reason.SWING_MIN), (0, Reason.SWING_MAX)]
+    return margins, labels
+
+
 class Robot:
     """Kinematics of one design.
 
@@ -149,38 +187,13 @@ class Robot:
     # --- the formulas, on components (shared by numpy and CasADi) ------------------------------
 
     def _platform_of_pose(self, pose_cols):
-        x, y, z, alpha, _ = pose_cols
-        return wrist.platform_from_tip((x, y, z), alpha, self._L3, self._tool_length)
+        return wrist.platform_from_tip(pose_cols[:3], pose_cols[3], self._L3, self._tool_length)
 
     def _thetas_of_platform(self, p, elbow_out: bool):
-        return tuple(
-            delta.arm_ik(p, i, self._offset, self._L1, self._L2, elbow_out=elbow_out)
-            for i in range(3)
-        )
+        return delta.arm_angles(p, self._offset, self._L1, self._L2, elbow_out=elbow_out)
 
     def _margins(self, p, thetas, ratios, alpha):
-        """Reachability margins (>= 0 when met), in checking order, with their (arm, reason).
-
-        Drive and swing margins are in rad; the assembly margin is ``1 - |K/rho|`` and the cone
-        margin ``sin(cone) - |h_i·p| / L2`` (dimensionless; :func:`_excess` turns a failing one
-        into rad).
-        """
-        lim = self.design.limits
-        sin_cone = math.sin(lim.cone)
-        margins, labels = [], []
-        for i in range(3):
-            c, s = delta.ARM_DIRECTIONS[i]
-            margins += [
-                1.0 - op.fabs(ratios[i]),
-                thetas[i] - lim.theta_min,
-                lim.theta_max - thetas[i],
-                sin_cone - op.fabs(-s * p[0] + c * p[1]) / self._L2,
-            ]
-            labels += [(i + 1, Reason.ASSEMBLY), (i + 1, Reason.DRIVE_MIN),
-                       (i + 1, Reason.DRIVE_MAX), (i + 1, Reason.CONE)]
-        margins += [alpha - lim.alpha_min, lim.alpha_max - alpha]
-        labels += [(0, Reason.SWING_MIN), (0, Reason.SWING_MAX)]
-        return margins, labels
+        return reachability_margins(p, thetas, ratios, alpha, self.design.limits, self._L2)
 
     def _excess(self, reason: int, margin: np.ndarray) -> np.ndarray:
         """How far a failing condition fails, in its unit (rad for angles), from its margin."""

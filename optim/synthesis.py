@@ -58,7 +58,6 @@ import math
 import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from types import SimpleNamespace
 from typing import Any
 
 import casadi as ca
@@ -67,7 +66,7 @@ import numpy as np
 from hybrid5.kinematics import delta, wrist
 from hybrid5.kinematics.design import Design
 from hybrid5.kinematics.errors import DesignError, InvalidInputError
-from hybrid5.kinematics.robot import Robot
+from hybrid5.kinematics.robot import Robot, reachability_margins
 
 from .status import (
     InfeasibleError,
@@ -365,19 +364,6 @@ class KinematicProblem:
 # --- the constraints, written once on symbolic geometry ----------------------------------------
 
 
-def _symbolic_robot(design: Design, values: Mapping[str, Any]) -> SimpleNamespace:
-    """An object carrying the geometry attributes that ``Robot``'s formulas read.
-
-    ``Robot._platform_of_pose``, ``Robot._thetas_of_platform`` and ``Robot._margins`` are the
-    wrist inverse, the arms' closed-form IK and the reachability margins used everywhere; they
-    read only these attributes, so calling them on this object with CasADi values evaluates the
-    very same formulas with symbolic geometry.
-    """
-    return SimpleNamespace(design=design, _offset=values["R-r"], _L1=values["L1"],
-                           _L2=values["L2"], _L3=values["L3"],
-                           _tool_length=design.geometry.tool_length)
-
-
 def _psd_coefficients(m, scale):
     r""":math:`(c_1/s, c_2/s^2, c_3/s^3)` of :math:`\det(tI + M)` for a symmetric 3x3 ``m``."""
     c1 = m[0, 0] + m[1, 1] + m[2, 2]
@@ -405,11 +391,13 @@ def _point_function(design: Design) -> ca.Function:
     u = ca.SX.sym("u")
     k = ca.SX.sym("k")
     values = dict(zip(("R-r", "L1", "L2", "L3"), (geo[i] for i in range(4)), strict=True))
-    shadow = _symbolic_robot(design, values)
-    p = Robot._platform_of_pose(shadow, (tip[0], tip[1], tip[2], 0.0, 0.0))
-    solved = Robot._thetas_of_platform(shadow, p, True)
+    # the very formulas Robot uses everywhere, here on symbolic geometry
+    p = wrist.platform_from_tip((tip[0], tip[1], tip[2]), 0.0, values["L3"],
+                                design.geometry.tool_length)
+    solved = delta.arm_angles(p, values["R-r"], values["L1"], values["L2"])
     thetas = tuple(s[0] for s in solved)
-    margins, _ = Robot._margins(shadow, p, thetas, tuple(s[1] for s in solved), 0.0)
+    margins, _ = reachability_margins(p, thetas, tuple(s[1] for s in solved), 0.0, design.limits,
+                                      values["L2"])
     rows, _, _ = delta.platform_jacobian(p, thetas, values["R-r"], values["L1"])
     jac = ca.vertcat(*(ca.horzcat(*r) for r in rows)) / values["L1"]
     gram = jac.T @ jac
