@@ -488,3 +488,68 @@ class Dynamics:
             d = np.zeros_like(first)
         out = (a, b, c, d)
         return PathCoefficients(*(o[0] for o in out)) if single else PathCoefficients(*out)
+
+
+#: Order of the symbolic design values of :func:`design_path_coefficients`.
+DESIGN_PATH_VALUES = ("R-r", "L1", "L2", "L3", "gear")
+
+
+def design_path_coefficients(design, *, variant: str = "exact") -> ca.Function:
+    r"""Path coefficients and joint limits with the design values as CasADi inputs (synthesis).
+
+    The Lagrangian of :func:`energies` with the geometry :math:`R - r, L_1, L_2, L_3` (m; ``r``,
+    ``L4``, ``L5`` and the body stay the design's) and the gear ratio :math:`N` of the three
+    delta axes as symbols. :math:`N` enters the reflected rotor inertias
+    :math:`N^2 J_j` (:math:`j = 1, 2, 3`) and the joint-side limits
+    :math:`|\tau_j| \le N\,\tau^{motor}_{j}`, :math:`|\dot q_j| \le \omega^{motor}_j / N`;
+    the wrist axes keep the design's gear ratios. With :math:`\dot q = q'\dot s`,
+    :math:`\ddot q = q'\ddot s + q''\dot s^2` (as in :attr:`SymbolicDynamics.path_coefficients`):
+
+    .. math::
+        \tau = A\ddot s + B\dot s^2 + C, \quad A = M(q)q', \quad
+        B = \tau(q, q', q'') - g(q), \quad C = g(q),
+
+    where :math:`M q'` is the momentum :math:`\partial T/\partial\dot q` at :math:`\dot q = q'`
+    and :math:`\tau(q, \dot q, \ddot q) = \tfrac{d}{dt}\partial T/\partial\dot q - \partial T/
+    \partial q + \partial V/\partial q` the inverse dynamics (friction excluded).
+
+    Parameters
+    ----------
+    design : Design
+        Supplies every fixed value (body, ``r``, ``L4``, ``L5``, rotor inertias, motor limits,
+        the wrist's gear ratios).
+    variant : {"exact", "simplified"}
+
+    Returns
+    -------
+    casadi.Function
+        ``(q (5), dq (5), ddq (5), design (5) = (R-r, L1, L2, L3, gear)) -> (A (5), B (5),
+        C (5), torque_limit (5), speed_limit (5))``; N·m per unit of :math:`\ddot s`,
+        :math:`\dot s^2` and 1, then N·m and rad/s. SX graph; use ``.map(n)`` for batches.
+        With the design's own values it equals :attr:`SymbolicDynamics.path_coefficients` and
+        :attr:`Design.drives` ``peak_torque`` / ``max_speed``.
+    """
+    if variant not in VARIANTS:
+        raise InvalidInputError(f"variant = {variant!r}: expected one of {list(VARIANTS)}")
+    q, dq, ddq = (ca.SX.sym(n, 5) for n in ("q", "dq", "ddq"))
+    x = ca.SX.sym("design", len(DESIGN_PATH_VALUES))
+    v = _body_values(design)
+    v.R = v.r + x[0]
+    v.L1, v.L2, v.L3 = x[1], x[2], x[3]
+    drives = design.drives
+    ratio = [x[4]] * 3 + [float(n) for n in drives.gear_ratio[3:]]
+    v.reflected_inertia = tuple(n**2 * float(j) for n, j in zip(ratio, drives.rotor_inertia,
+                                                                   strict=True))
+    kinetic, potential = energies(q, dq, v, variant=variant)
+    momentum = ca.gradient(kinetic, dq)
+    gravity = ca.gradient(potential, q)
+    tau = (ca.jtimes(momentum, dq, ddq) + ca.jtimes(momentum, q, dq)
+           - ca.gradient(kinetic, q) + gravity)
+    torque_limit = ca.vertcat(*(n * float(t) for n, t in zip(ratio, drives.motor_peak_torque,
+                                                              strict=True)))
+    speed_limit = ca.vertcat(*(float(w) / n for n, w in zip(ratio, drives.motor_max_speed,
+                                                             strict=True)))
+    return ca.Function("design_path_coefficients", [q, dq, ddq, x],
+                       [momentum, tau - gravity, gravity, torque_limit, speed_limit],
+                       ["q", "dq", "ddq", "design"],
+                       ["A", "B", "C", "torque_limit", "speed_limit"])
