@@ -379,6 +379,17 @@ N_MARGINS = 12
 N_CONDITION = 6
 
 
+def _ik_on_geometry(tip, alpha, values: Mapping[str, Any], design: Design):
+    """Platform centre and ``delta.arm_angles`` of a tool tip, geometry possibly symbolic.
+
+    The very composition ``Robot`` uses (:func:`.wrist.platform_from_tip`, then
+    :func:`.delta.arm_angles`, elbow-out), with ``values["R-r"], ["L1"], ["L2"], ["L3"]`` as
+    floats or CasADi symbols; ``L4 + L5`` is the design's.
+    """
+    p = wrist.platform_from_tip(tip, alpha, values["L3"], design.geometry.tool_length)
+    return p, delta.arm_angles(p, values["R-r"], values["L1"], values["L2"])
+
+
 def _point_function(design: Design) -> ca.Function:
     """CasADi function ``(tip (3), geo (4) = (R-r, L1, L2, L3), u, k) -> g (18)`` of one sample.
 
@@ -391,10 +402,7 @@ def _point_function(design: Design) -> ca.Function:
     u = ca.SX.sym("u")
     k = ca.SX.sym("k")
     values = dict(zip(("R-r", "L1", "L2", "L3"), (geo[i] for i in range(4)), strict=True))
-    # the very formulas Robot uses everywhere, here on symbolic geometry
-    p = wrist.platform_from_tip((tip[0], tip[1], tip[2]), 0.0, values["L3"],
-                                design.geometry.tool_length)
-    solved = delta.arm_angles(p, values["R-r"], values["L1"], values["L2"])
+    p, solved = _ik_on_geometry((tip[0], tip[1], tip[2]), 0.0, values, design)
     thetas = tuple(s[0] for s in solved)
     margins, _ = reachability_margins(p, thetas, tuple(s[1] for s in solved), 0.0, design.limits,
                                       values["L2"])
@@ -602,6 +610,43 @@ class SynthesisResult(SolveResult):
                 "problem": self.problem.as_dict() if self.problem else None}
 
 
+def _kinematic_block(point: ca.Function, poses: np.ndarray, values: Mapping[str, Any], u, k,
+                     design: Design) -> tuple[Any, list[float], list[float]]:
+    """The kinematic constraints ``g`` (MX) with their bounds, for symbolic design values.
+
+    Per sample, the 18 values of :func:`_point_function` >= ``MARGIN_SAFETY``; then
+    ``R - r + L1 cos(theta) >= OFFSET_CLEARANCE`` at both drive limits (what ``Design``
+    requires of the virtual elbows).
+    """
+    n = poses.shape[0]
+    geo = ca.vertcat(values["R-r"], values["L1"], values["L2"], values["L3"])
+    per_point = point.map(n)(poses[:, :3].T, ca.repmat(geo, 1, n), ca.vec(u).T, k)
+    lim = design.limits
+    extra = [values["R-r"] + values["L1"] * math.cos(t) for t in (lim.theta_min, lim.theta_max)]
+    lbg = [MARGIN_SAFETY] * (18 * n) + [OFFSET_CLEARANCE] * 2
+    ubg = [math.inf] * (18 * n + 2)
+    return ca.vertcat(ca.vec(per_point), *extra), lbg, ubg
+
+
+def _condition_guess(design: Design, values: Mapping[str, float], poses: np.ndarray,
+                     k_min: float) -> tuple[np.ndarray, float]:
+    """Starting ``u`` per sample (1.2 x the largest squared singular value of ``J_p / L1``, 1
+    where the IK fails at the start) and the smallest sampled inverse condition (else k_min)."""
+    u0 = np.ones(poses.shape[0])
+    k0 = k_min
+    try:
+        robot = Robot(design_with(design, values))
+    except DesignError:
+        return u0, k0
+    joints = robot.ik(poses)  # NaN rows where a limit fails at the start
+    ok = np.isfinite(joints).all(axis=1)
+    if ok.any():
+        sv = robot.singular_values(joints[ok]) / values["L1"]
+        u0[ok] = 1.2 * sv[:, 0] ** 2
+        k0 = float(np.min(sv[:, 2] / sv[:, 0]))
+    return u0, k0
+
+
 class KinematicNLP:
     """The CasADi/IPOPT transcription of a :class:`KinematicProblem`, built once.
 
@@ -627,12 +672,8 @@ class KinematicNLP:
         k = ca.MX.sym("k") if conditioning else problem.k_min
         values = problem.base_values
         values.update({name: x[i] for i, name in enumerate(problem.vary)})
-        geo = ca.vertcat(values["R-r"], values["L1"], values["L2"], values["L3"])
-        per_point = self.point.map(n)(self.poses[:, :3].T, ca.repmat(geo, 1, n), u.T, k)
-        lim = problem.design.limits
-        extra = [values["R-r"] + values["L1"] * math.cos(t) for t in (lim.theta_min, lim.theta_max)]
-        lbg = [MARGIN_SAFETY] * (18 * n) + [OFFSET_CLEARANCE] * 2
-        ubg = [math.inf] * (18 * n + 2)
+        g, lbg, ubg = _kinematic_block(self.point, self.poses, values, u, k, problem.design)
+        extra = []
         if conditioning:
             extra.append(values["L1"] + values["L2"])
             lbg.append(problem.total_length)
@@ -642,7 +683,7 @@ class KinematicNLP:
         else:
             objective = values["L1"] + values["L2"]
             w = ca.vertcat(x, u)
-        g = ca.vertcat(ca.vec(per_point), *extra)
+        g = ca.vertcat(g, *extra)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         lo = [problem.bounds[nm][0] for nm in problem.vary]
         hi = [problem.bounds[nm][1] for nm in problem.vary]
@@ -660,19 +701,7 @@ class KinematicNLP:
         full = problem.base_values
         full.update(start)
         x0 = np.array([full[nm] for nm in problem.vary])
-        u0 = np.ones(self.n_samples)
-        k0 = problem.k_min
-        try:
-            robot = Robot(design_with(problem.design, full))
-        except DesignError:
-            robot = None
-        if robot is not None:
-            joints = robot.ik(self.poses)  # NaN rows where a limit fails at the start
-            ok = np.isfinite(joints).all(axis=1)
-            if ok.any():
-                sv = robot.singular_values(joints[ok]) / full["L1"]
-                u0[ok] = 1.2 * sv[:, 0] ** 2
-                k0 = float(np.min(sv[:, 2] / sv[:, 0]))
+        u0, k0 = _condition_guess(problem.design, full, self.poses, problem.k_min)
         tail = [min(max(k0, 0.0), 1.0)] if problem.objective == "conditioning" else []
         return np.concatenate([x0, u0, tail])
 
