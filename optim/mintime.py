@@ -35,18 +35,26 @@ symbolic forward kinematics.
 Keep-out boxes (a moving point outside a box, smooth and exact)
 ---------------------------------------------------------------
 A box :math:`\{p : lo \le p \le hi\}` is :math:`\{p : Ap \le b\}` with :math:`A = (I; -I)`,
-:math:`b = (hi; -lo)`. By duality the distance of the tip :math:`p` to it is at least
-:math:`d_{min}` exactly when some :math:`\lambda \in \mathbb R^6` has
+:math:`b = (hi; -lo)`. By duality a convex set :math:`S` is at distance at least
+:math:`d_{min} \ge 0` from it (and outside it when :math:`d_{min} = 0`) when some
+:math:`\lambda \in \mathbb R^6` has
 
 .. math::
-    \lambda \ge 0, \qquad \|A^T\lambda\|^2 \le 1, \qquad \lambda^T(Ap - b) \ge d_{min}
+    \lambda \ge 0, \qquad \|A^T\lambda\|^2 = 1, \qquad \lambda^T(Ap - b) \ge d_{min}
+    \quad \forall p \in S
 
 (Zhang, Liniger & Borrelli 2021, "Optimization-based collision avoidance", IEEE T-CST 29(3),
-doi:10.1109/TCST.2019.2949540, eq. 9 for a point). The multipliers :math:`\lambda` are decision
-variables at every node and interval midpoint (the midpoint pose is the exact
-:math:`q(t_k + h/2)`), so the constraint is smooth, exact at those points, and needs no
-integer or max. Between them the tip is checked afterwards (:func:`verify_trajectory`). The floor
-is imposed at the same points.
+doi:10.1109/TCST.2019.2949540, eq. 9, who write :math:`\le 1` and need :math:`d_{min} > 0`;
+the equality makes :math:`d_{min} = 0` meaningful, since with :math:`\le` the choice
+:math:`\lambda = 0` would certify any point: with a unit normal :math:`A^T\lambda`, the box lies
+behind the plane through :math:`p`). The tip is evaluated at every node and interval midpoint
+(the midpoint pose is the exact :math:`q(t_k + h/2)`), and :math:`S` is the chord between two
+consecutive such points: the inequality is linear in :math:`p`, so one multiplier vector per
+chord imposed at both of its ends keeps the whole chord out. The multipliers are decision
+variables, so the constraint is smooth, needs no integer or max, and a path cannot cut a box
+corner between two points; only the bow of the path off its chords (second order in
+:math:`h`) is left, and is checked afterwards (:func:`verify_trajectory`). The floor is imposed
+at the same points.
 
 Solver
 ------
@@ -121,7 +129,9 @@ DEFAULT_INTERVALS = 100
 #: IPOPT tolerances and iteration budget.
 IPOPT_TOL = 1e-7
 IPOPT_CONSTR_TOL = 1e-8
-IPOPT_MAX_ITER = 3000
+IPOPT_MAX_ITER = 200
+#: Smallest mesh a failed solve is retried from (the retry solves on half the intervals).
+MIN_CONTINUATION = 10
 #: Allowed penetration (m) of the floor or a box between the constrained points.
 CLEARANCE_TOL = 1e-4
 #: Gridpoints of the TOPP warm start.
@@ -595,9 +605,10 @@ class _Transcription:
     """One NLP (CasADi ``nlpsol`` with IPOPT) for a :class:`_Structure`, built once.
 
     Variables ``x = (T/T0, Q, W, U, L)``: ``Q`` (5, N+1) joints, ``W`` (5, N+1) rates over
-    ``qd_scale``, ``U`` (5, N) accelerations over ``acc_scale``, ``L`` (6, n_boxes (2N+1)) box
-    multipliers. Parameters ``p = (T0, acc_scale, box corners)``. Constraint groups in order:
-    dynamics, joint torque, workspace, floor, boxes, tool speed, tool acceleration.
+    ``qd_scale``, ``U`` (5, N) accelerations over ``acc_scale``, ``L`` (6, n_boxes 2N) box
+    multipliers (one per chord between the 2N+1 tip points). Parameters
+    ``p = (T0, acc_scale, box corners)``. Constraint groups in order: dynamics, joint torque,
+    workspace, floor, boxes, tool speed, tool acceleration.
     """
 
     def __init__(self, planner: MinTimePlanner, key: _Structure):
@@ -606,7 +617,7 @@ class _Transcription:
         self.n_points = 2 * N + 1
         qd_scale, tau_scale = planner.qd_scale, planner.tau_scale
         self.sizes = {"T": 1, "Q": 5 * (N + 1), "W": 5 * (N + 1), "U": 5 * N,
-                      "L": 6 * nb * self.n_points}
+                      "L": 6 * nb * (self.n_points - 1)}
         offsets = np.cumsum([0, *self.sizes.values()])
         self.slices = {name: slice(int(offsets[i]), int(offsets[i + 1]))
                        for i, name in enumerate(self.sizes)}
@@ -642,18 +653,22 @@ class _Transcription:
         if key.floor:
             groups.append(("floor", ca.vec(tip[2, :]), np.full(self.n_points, -np.inf),
                            np.full(self.n_points, np.inf)))
-        lam = ca.reshape(x[self.slices["L"]], 6, nb * self.n_points)
+        n_seg = self.n_points - 1
+        lam = ca.reshape(x[self.slices["L"]], 6, nb * n_seg)
         for b in range(nb):
             lo, hi = p[6 + 6 * b:9 + 6 * b], p[9 + 6 * b:12 + 6 * b]
-            lb = lam[:, b * self.n_points:(b + 1) * self.n_points]
+            lb = lam[:, b * n_seg:(b + 1) * n_seg]
             lam_hi, lam_lo = lb[:3, :], lb[3:, :]
             normal = lam_hi - lam_lo
-            dist = (ca.sum1(lam_hi * (tip - ca.repmat(hi, 1, self.n_points)))
-                    + ca.sum1(lam_lo * (ca.repmat(lo, 1, self.n_points) - tip)))
-            rows = ca.vertcat(ca.sum1(normal**2), dist)
+
+            def dist(points, lam_hi=lam_hi, lam_lo=lam_lo, lo=lo, hi=hi):
+                return (ca.sum1(lam_hi * (points - ca.repmat(hi, 1, n_seg)))
+                        + ca.sum1(lam_lo * (ca.repmat(lo, 1, n_seg) - points)))
+
+            rows = ca.vertcat(ca.sum1(normal**2), dist(tip[:, :-1]), dist(tip[:, 1:]))
             groups.append((f"keep-out box {b}", ca.vec(rows),
-                           np.tile([-np.inf, -np.inf], self.n_points),
-                           np.tile([1.0, np.inf], self.n_points)))
+                           np.tile([1.0, -np.inf, -np.inf], n_seg),
+                           np.tile([1.0, np.inf, np.inf], n_seg)))
         if key.tool_speed or key.tool_acceleration:
             vel, acc0, acc1 = planner.tip_motion_function.map(N)(q0, qd0, qdd, q1, qd1)
             if key.tool_speed:
@@ -896,22 +911,35 @@ class MinTimePlanner:
         if z_min is not None:
             lbg[tr.groups["floor"]] = z_min
         for b in range(len(boxes)):
-            lbg[tr.groups[f"keep-out box {b}"].start + 1:tr.groups[f"keep-out box {b}"].stop:2] = clr
+            rows = tr.groups[f"keep-out box {b}"]
+            lbg[rows.start + 1:rows.stop:3] = clr
+            lbg[rows.start + 2:rows.stop:3] = clr
         if limits.tool_speed is not None:
             ubg[tr.groups["tool speed"]] = limits.tool_speed**2
         if limits.tool_acceleration is not None:
             ubg[tr.groups["tool acceleration"]] = limits.tool_acceleration**2
-        x0 = np.clip(x0, lbx, ubx)
-        stats.attempts += 1
-        with stats.timer("ipopt"):
-            sol = tr.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        native = tr.solver.stats()
-        stats.iterations = int(native.get("iter_count", 0))
-        status = from_ipopt(native.get("return_status", ""))
-        x = np.asarray(sol["x"]).ravel()
-        message = f"IPOPT: {native.get('return_status')} after {stats.iterations} iterations"
+        x, status, message = self._attempt(tr, x0, p, lbx, ubx, lbg, ubg, stats)
+        if status in _RETRY and N >= 2 * MIN_CONTINUATION and not isinstance(warm_start,
+                                                                               MinTimeResult):
+            stats.notes.append(f"{message}; retried from the solution on {N // 2} intervals")
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", InaccurateSolutionWarning)
+                    coarse = self.solve(start, goal, limits=limits, floor=floor, keep_out=boxes,
+                                        clearance=clearance, n_intervals=N // 2,
+                                        warm_start=warm_start, verify=False)
+            except SolverError as err:
+                stats.notes.append(f"coarse solve failed: {err}")
+            else:
+                stats.iterations += coarse.stats.iterations
+                stats.attempts += coarse.stats.attempts
+                warm = {**self._warm_start(poses, joints, limits, boxes, clr, coarse, stats),
+                        "topp": warm["topp"], "duration": warm["duration"]}
+                T0 = p[0] = warm["T"]
+                x0 = self._initial_guess(tr, warm, acc_scale, boxes)
+                x, status, message = self._attempt(tr, x0, p, lbx, ubx, lbg, ubg, stats)
         if not status.is_success:
-            self._raise_failure(tr, x, p, lbg, ubg, lbx, ubx, status, message)
+            self._raise_failure(tr, x, p, lbg, ubg, status, message)
         result = self._assemble(tr, x, T0, acc_scale, status, message, stats, poses, limits,
                                 z_min, boxes, clr, warm)
         if verify:
@@ -926,6 +954,19 @@ class MinTimePlanner:
         if result.status.is_inaccurate:
             warnings.warn(result.message, InaccurateSolutionWarning, stacklevel=2)
         return result
+
+    @staticmethod
+    def _attempt(tr, x0, p, lbx, ubx, lbg, ubg, stats):
+        """One IPOPT run: ``(x, status, message)``; iterations and time added to ``stats``."""
+        stats.attempts += 1
+        with stats.timer("ipopt"):
+            sol = tr.solver(x0=np.clip(x0, lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        native = tr.solver.stats()
+        iterations = int(native.get("iter_count", 0))
+        stats.iterations += iterations
+        status = from_ipopt(native.get("return_status", ""))
+        message = f"IPOPT: {native.get('return_status')} after {iterations} iterations"
+        return np.asarray(sol["x"]).ravel(), status, message
 
     def _bounds(self, tr, joints, limits, acc_scale):
         N = tr.key.n_intervals
@@ -987,11 +1028,12 @@ class MinTimePlanner:
         if boxes:
             tm = np.concatenate([t[:-1, None], t[:-1, None] + 0.5 * h], axis=1).ravel()
             tip = self.robot.fk(warm["state"](np.append(tm, T))[0])[:, :3]
-            lam = np.concatenate([_box_dual(b, tip) for b in boxes], axis=1)
+            chord = 0.5 * (tip[:-1] + tip[1:])
+            lam = np.concatenate([_box_dual(b, chord) for b in boxes], axis=1)
             x0[tr.slices["L"]] = lam.T.ravel()
         return x0
 
-    def _raise_failure(self, tr, x, p, lbg, ubg, lbx, ubx, status, message):
+    def _raise_failure(self, tr, x, p, lbg, ubg, status, message):
         g = np.asarray(tr.constraints(x, p)).ravel()
         excess = np.maximum(np.nan_to_num(lbg - g, nan=np.inf),
                             np.nan_to_num(g - ubg, nan=np.inf))
@@ -1036,6 +1078,9 @@ def _box_dual(box: Box, tip: np.ndarray) -> np.ndarray:
         unit[np.flatnonzero(inside), f % 3] = sign
     return np.vstack([np.maximum(unit, 0.0).T, np.maximum(-unit, 0.0).T])
 
+
+#: Statuses after which a solve is retried from the solution on a coarser mesh.
+_RETRY = frozenset({Status.ITERATION_LIMIT, Status.NUMERICAL_ERROR})
 
 _PLANNERS: dict[int, MinTimePlanner] = {}
 
