@@ -41,7 +41,7 @@ CHUNK_PATTERN = "chunk-{index:06d}.npz"
 #: Seconds to wait for an existing scheduler to answer before giving up.
 CONNECT_TIMEOUT = 5.0
 
-_ADDRESS = re.compile(r"^(?:(tcp|tls|inproc|ucx|ws|wss)://)?([A-Za-z0-9_.\-\[\]:]+?)(?::(\d{1,5}))?$")
+_HOST_PORT = re.compile(r"^([A-Za-z0-9_.\-]+|\[[0-9A-Fa-f:.]+\])(?::(\d{1,5}))?$")
 
 
 class SweepError(Hybrid5Error, RuntimeError):
@@ -88,20 +88,27 @@ def fingerprint(*parts: Any) -> str:
 def check_scheduler_address(address: str) -> str:
     """Validate the form of a scheduler address, ``[protocol://]host[:port]``; return it.
 
+    Protocols: ``tcp``, ``tls``, ``ws``, ``wss`` (host and optional port 1..65535), ``inproc``
+    and ``ucx`` (anything after ``://``).
+
     Raises
     ------
     InvalidInputError
         When the text cannot be an address (names the value and the expected form).
     """
-    if not isinstance(address, str) or not _ADDRESS.match(address.strip()):
+    text = address.strip() if isinstance(address, str) else ""
+    protocol, _, rest = text.rpartition("://")
+    if protocol in ("inproc", "ucx") and rest and not any(c.isspace() for c in rest):
+        return text
+    match = _HOST_PORT.match(rest)
+    if protocol not in ("", "tcp", "tls", "ws", "wss") or match is None:
         raise InvalidInputError(
             f"scheduler = {address!r}: not a Dask scheduler address; expected "
             f"[protocol://]host[:port], e.g. tcp://127.0.0.1:8786")
-    match = _ADDRESS.match(address.strip())
-    port = match.group(3)
+    port = match.group(2)
     if port is not None and not 0 < int(port) < 65536:
         raise InvalidInputError(f"scheduler = {address!r}: port {port} is outside 1..65535")
-    return address.strip()
+    return text
 
 
 def chunk_path(workdir: Path, index: int) -> Path:
@@ -166,7 +173,8 @@ def prepare_workdir(workdir: str | Path, stamp: str, n_chunks: int) -> list[int]
 
 @contextlib.contextmanager
 def dask_client(scheduler: str | None = None, *, n_workers: int | None = None,
-                processes: bool = True) -> Iterator[Any]:
+                processes: bool = True, connect_timeout: float = CONNECT_TIMEOUT
+                ) -> Iterator[Any]:
     """A :class:`distributed.Client`: on a new LocalCluster, or connected to ``scheduler``.
 
     Parameters
@@ -177,23 +185,25 @@ def dask_client(scheduler: str | None = None, *, n_workers: int | None = None,
         Workers of the LocalCluster (one thread each); default ``min(2, cpu count)``.
     processes : bool
         LocalCluster workers as processes (default) or as threads of this process.
+    connect_timeout : float
+        Seconds to wait for ``scheduler`` to answer.
 
     Raises
     ------
     InvalidInputError
         Malformed address or ``n_workers < 1``.
     SweepError
-        No scheduler answers at the address within :data:`CONNECT_TIMEOUT` seconds.
+        No scheduler answers at the address within ``connect_timeout`` seconds.
     """
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
         address = check_scheduler_address(scheduler)
         try:
-            client = Client(address, timeout=f"{CONNECT_TIMEOUT}s")
+            client = Client(address, timeout=f"{connect_timeout}s")
         except (OSError, TimeoutError, ValueError) as err:
             raise SweepError(f"scheduler = {scheduler!r}: no Dask scheduler answers there within "
-                             f"{CONNECT_TIMEOUT:g} s ({type(err).__name__}: {err})") from None
+                             f"{connect_timeout:g} s ({type(err).__name__}: {err})") from None
         try:
             yield client
         finally:
@@ -204,8 +214,9 @@ def dask_client(scheduler: str | None = None, *, n_workers: int | None = None,
     if isinstance(n_workers, bool) or not isinstance(n_workers, int) or n_workers < 1:
         raise InvalidInputError(f"n_workers = {n_workers!r}: must be an integer >= 1")
     # no dashboard; the scheduler's small HTTP server on a free port (8787 may be taken)
+    local = {"host": "127.0.0.1"} if processes else {}  # threads talk in-process (inproc://)
     with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=processes,
-                      host="127.0.0.1", dashboard_address=None, silence_logs=40,
+                      dashboard_address=None, silence_logs=40, **local,
                       scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"}
                       ) as cluster, Client(cluster) as client:
         yield client
