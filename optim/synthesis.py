@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -64,11 +65,14 @@ import casadi as ca
 import numpy as np
 
 from hybrid5.kinematics import delta, wrist
-from hybrid5.kinematics.design import Design
+from hybrid5.kinematics.design import JOINT_NAMES, Design
+from hybrid5.kinematics.dynamics import DESIGN_PATH_VALUES, Dynamics, design_path_coefficients
 from hybrid5.kinematics.errors import DesignError, InvalidInputError
 from hybrid5.kinematics.robot import Robot, reachability_margins
 
+from .paths import CYCLE_HALF_WIDTH, CYCLE_RISE, JointPath, standard_cycle
 from .status import (
+    InaccurateSolutionWarning,
     InfeasibleError,
     SolverError,
     SolveResult,
@@ -77,19 +81,30 @@ from .status import (
     check_status,
     from_ipopt,
 )
+from .topp import Limits, make_grid, topp
 
 __all__ = [
     "DEFAULT_BOUNDS",
     "OBJECTIVES",
     "VARIABLES",
+    "CycleCheck",
+    "CycleEvaluation",
+    "CycleNLP",
+    "CycleProblem",
+    "CycleResult",
     "Cylinder",
     "DesignEvaluation",
     "KinematicProblem",
     "Recheck",
     "SynthesisResult",
+    "cycle_check",
+    "default_centres",
+    "default_cycle_start",
     "evaluate",
+    "evaluate_cycle",
     "parse_vary",
     "recheck",
+    "solve_cycle",
     "solve_kinematic",
 ]
 
@@ -839,7 +854,7 @@ def default_start(problem: KinematicProblem, poses: np.ndarray) -> dict[str, flo
 
 def _active(problem: KinematicProblem, values, min_margin, min_condition) -> list[str]:
     out = [f"{kind} margin" for kind, m in min_margin.items() if m < 1e-6]
-    if problem.objective == "length" and min_condition < problem.k_min + 1e-6:
+    if problem.objective != "conditioning" and min_condition < problem.k_min + 1e-6:
         out.append(f"inverse condition >= {problem.k_min}")
     for nm in problem.vary:
         lo, hi = problem.bounds[nm]
@@ -876,6 +891,625 @@ def solve_kinematic(problem: KinematicProblem, start: Mapping[str, float] | None
     """
     if nlp is None:
         nlp = KinematicNLP(problem)
+    elif nlp.problem is not problem:
+        raise InvalidInputError("nlp: built for another problem")
+    return nlp.solve(start)
+
+
+# --- the cycle (co-design) problem ----------------------------------------------------------------
+
+#: Uniform gridpoints per cycle centre in the cycle NLP (the path's breakpoints are added).
+CYCLE_GRIDPOINTS = 60
+#: Uniform gridpoints of the verified TOPP that recomputes a design's cycle time.
+CYCLE_CHECK_GRIDPOINTS = 1000
+#: Lower bound on the path speed at interior gridpoints (m/s): keeps every interval time finite.
+SD_MIN = 1e-6
+#: A TOPP row within this fraction of its limit counts as binding.
+BINDING_TOL = 1e-4
+#: IPOPT options of the cycle NLP (the objective is a time of about 0.4 s).
+CYCLE_IPOPT_OPTIONS = {**IPOPT_OPTIONS, "ipopt.tol": 1e-8, "ipopt.max_iter": 500,
+                       "ipopt.hessian_approximation": "limited-memory"}
+
+
+def _cycle_fits(workspace: Cylinder, centre) -> str:
+    """Why the standard cycle at ``centre`` leaves the cylinder (empty when it fits).
+
+    The path spans ``cx +- w`` in x at ``y = cy`` and ``cz .. cz + rise`` in z, so it lies in
+    the cylinder iff ``(|cx| + w)^2 + cy^2 <= radius^2``, ``cz >= z_bottom`` and
+    ``cz + rise <= z_top``.
+    """
+    cx, cy, cz = centre
+    w, h = CYCLE_HALF_WIDTH, CYCLE_RISE
+    reach = math.hypot(abs(cx) + w, cy)
+    if reach > workspace.radius * (1.0 + 1e-12):
+        return (f"its ends reach {reach:.6g} m from the axis, beyond the radius "
+                f"{workspace.radius:.6g} m (the move is {2 * w} m wide along x)")
+    if cz < workspace.z_bottom - 1e-12:
+        return f"its bottom z = {cz:.6g} m is below the bottom face z = {workspace.z_bottom:.6g} m"
+    if cz + h > workspace.z_top + 1e-12:
+        return (f"its top z = {cz + h:.6g} m (centre + {h} m rise) is above the top face "
+                f"z = {workspace.z_top:.6g} m")
+    return ""
+
+
+def default_centres(workspace: Cylinder) -> tuple[tuple[float, float, float], ...]:
+    r"""Two cycle centres in the cylinder: on the axis at mid-height, and at the bottom rim.
+
+    :math:`(0, 0, z_\text{mid} - h/2)` (the move centred in height, :math:`h` = 25 mm rise) and
+    :math:`(0, \sqrt{\rho^2 - w^2}, z_\text{bottom})` (the move's ends on the rim of the bottom
+    face, :math:`w` = 0.1525 m, :math:`\rho` the radius), the farthest a 305 mm move along x can
+    go from the axis.
+
+    Raises
+    ------
+    InvalidInputError
+        The cylinder is narrower than the move (radius < w) or lower than its rise.
+    """
+    w, h = CYCLE_HALF_WIDTH, CYCLE_RISE
+    if workspace.radius < w or workspace.height < h:
+        raise InvalidInputError(
+            f"workspace radius {workspace.radius!r} m, height {workspace.height!r} m: the standard "
+            f"cycle ({2 * w} m along x, {h} m rise) needs radius >= {w} m and height >= {h} m")
+    mid = workspace.z_top - 0.5 * workspace.height - 0.5 * h
+    return ((0.0, 0.0, mid), (0.0, math.sqrt(workspace.radius**2 - w**2), workspace.z_bottom))
+
+
+@dataclass(frozen=True)
+class CycleProblem:
+    r"""The cycle (co-design) synthesis problem: the fastest standard cycle under the kinematic
+    constraints of :class:`KinematicProblem`.
+
+    Minimise the mean, over the cycle centres, of the standard-cycle time (A -> B and back,
+    time-optimal under the joint torque and speed limits of the drives), subject to the
+    kinematic constraints (every sample of the cylinder reachable, inverse condition >= k_min).
+
+    Parameters
+    ----------
+    design : Design
+        Base design (fixed values, default start).
+    workspace : Cylinder
+        The prescribed workspace.
+    k_min : float
+        Lowest admissible inverse condition number, in [0, 1).
+    vary : str or sequence of str
+        Among ``R-r, L1, L2, L3, gear`` (``gear``: the gear ratio of the three delta axes).
+    bounds : mapping, optional
+        ``name -> (min, max)``; defaults :data:`DEFAULT_BOUNDS`.
+    centres : sequence of (3,) floats, optional
+        Cycle centres (m, tool tip); default :func:`default_centres`. Each move must lie in the
+        cylinder.
+    n_gridpoints : int
+        Uniform TOPP gridpoints per centre in the NLP, 10 .. 400 (default 60).
+    max_length : float, optional
+        Upper bound on ``L1 + L2`` (m), for a Pareto front of cycle time against compactness.
+    """
+
+    design: Design
+    workspace: Cylinder
+    k_min: float = 0.3
+    vary: tuple[str, ...] = ("R-r", "L1", "L2", "gear")
+    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+    centres: tuple[tuple[float, float, float], ...] | None = None
+    n_gridpoints: int = CYCLE_GRIDPOINTS
+    max_length: float | None = None
+
+    #: The problem's objective (for :func:`_active`).
+    objective = "cycle"
+
+    def __post_init__(self):
+        if not isinstance(self.design, Design):
+            raise InvalidInputError(f"design: expected a Design, got {type(self.design).__name__}")
+        if not isinstance(self.workspace, Cylinder):
+            raise InvalidInputError(f"workspace: expected a Cylinder, got "
+                                    f"{type(self.workspace).__name__}")
+        vary = parse_vary(self.vary)
+        object.__setattr__(self, "vary", vary)
+        object.__setattr__(self, "bounds", _check_bounds(vary, self.bounds))
+        k = float(self.k_min)
+        if not (math.isfinite(k) and 0.0 <= k < 1.0):
+            raise InvalidInputError(f"k_min = {self.k_min!r}: must lie in [0, 1)")
+        object.__setattr__(self, "k_min", k)
+        n = self.n_gridpoints
+        if isinstance(n, bool) or not isinstance(n, int) or not 10 <= n <= 400:
+            raise InvalidInputError(f"n_gridpoints = {n!r}: expected an integer in [10, 400]")
+        centres = default_centres(self.workspace) if self.centres is None else self.centres
+        rows = []
+        for i, c in enumerate(centres):
+            try:
+                row = tuple(float(v) for v in c)
+            except (TypeError, ValueError):
+                raise InvalidInputError(f"centres[{i}] = {c!r}: expected (cx, cy, cz) in m") from None
+            if len(row) != 3 or not all(math.isfinite(v) for v in row):
+                raise InvalidInputError(f"centres[{i}] = {c!r}: expected 3 finite values (m)")
+            why = _cycle_fits(self.workspace, row)
+            if why:
+                raise InvalidInputError(f"centres[{i}] = {row}: the standard cycle there leaves "
+                                        f"the prescribed cylinder: {why}")
+            rows.append(row)
+        if not 1 <= len(rows) <= 5:
+            raise InvalidInputError(f"centres: {len(rows)} given; expected 1 to 5")
+        object.__setattr__(self, "centres", tuple(rows))
+        if self.max_length is not None:
+            cap = float(self.max_length)
+            if not (math.isfinite(cap) and cap > 0.0):
+                raise InvalidInputError(f"max_length = {self.max_length!r} m: must be finite and > 0")
+            if "L1" not in vary and "L2" not in vary:
+                raise InvalidInputError("max_length: L1 + L2 is fixed (neither L1 nor L2 varies)")
+            object.__setattr__(self, "max_length", cap)
+        lim = self.design.limits
+        if not lim.alpha_min <= 0.0 <= lim.alpha_max:
+            raise InvalidInputError(f"the prescribed workspace has alpha = 0, outside the swing "
+                                    f"range [{lim.alpha_min!r}, {lim.alpha_max!r}] rad")
+
+    @property
+    def base_values(self) -> dict[str, float]:
+        """Every variable's value in the base design."""
+        return _base_values(self.design)
+
+    def full_values(self, x: Sequence[float]) -> dict[str, float]:
+        """Every variable's value, with ``x`` (in the order of :attr:`vary`) replacing the base."""
+        out = self.base_values
+        out.update({n: float(v) for n, v in zip(self.vary, x, strict=True)})
+        return out
+
+    def tool_paths(self) -> list:
+        """The standard cycle (:func:`hybrid5.optim.paths.standard_cycle`) at each centre."""
+        return [standard_cycle(c) for c in self.centres]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"problem": "cycle", "design": self.design.name,
+                "workspace": self.workspace.as_dict(), "k_min": self.k_min,
+                "vary": list(self.vary), "bounds": {k: list(v) for k, v in self.bounds.items()},
+                "centres": [list(c) for c in self.centres], "n_gridpoints": self.n_gridpoints,
+                "max_length": self.max_length}
+
+
+def _cycle_row_function(design: Design) -> ca.Function:
+    r"""CasADi ``(X, X', X'' (5 each), design (5), sd, a) -> rows (10)`` at one gridpoint.
+
+    The joint path is the closed-form IK with symbolic geometry (:func:`_ik_on_geometry`),
+    :math:`q' = \partial q/\partial X\,X'`, :math:`q'' = \partial q'/\partial X\,X' +
+    \partial q/\partial X\,X''` by forward AD (``casadi.jtimes``), as in
+    :class:`hybrid5.optim.paths.JointPath`; the torque coefficients and limits come from
+    :func:`hybrid5.kinematics.dynamics.design_path_coefficients`. Rows: joint torques
+    :math:`(A a + B\dot s^2 + C)/\tau_{max}` (5) and joint speeds :math:`\dot s\,q'/\dot q_{max}`
+    (5), each within [-1, 1] when the limit is met.
+    """
+    X, dX, ddX = (ca.SX.sym(n, 5) for n in ("X", "dX", "ddX"))
+    x = ca.SX.sym("design", len(DESIGN_PATH_VALUES))
+    sd, a = ca.SX.sym("sd"), ca.SX.sym("a")
+    values = dict(zip(DESIGN_PATH_VALUES, (x[i] for i in range(x.shape[0])), strict=True))
+    _, solved = _ik_on_geometry((X[0], X[1], X[2]), X[3], values, design)
+    q = ca.vertcat(*(s[0] for s in solved), X[3], X[4])
+    dq = ca.jtimes(q, X, dX)
+    ddq = ca.jtimes(dq, X, dX) + ca.jtimes(q, X, ddX)
+    A, B, C, torque_limit, speed_limit = design_path_coefficients(design)(q, dq, ddq, x)
+    rows = ca.vertcat((A * a + B * sd**2 + C) / torque_limit, sd * dq / speed_limit)
+    return ca.Function("cycle_rows", [X, dX, ddX, x, sd, a], [rows],
+                       ["X", "dX", "ddX", "design", "sd", "a"], ["rows"])
+
+
+#: Names of the 10 rows of :func:`_cycle_row_function`.
+CYCLE_ROW_NAMES = tuple(f"joint torque {n}" for n in JOINT_NAMES) + tuple(
+    f"joint speed {n}" for n in JOINT_NAMES)
+
+
+@dataclass(frozen=True)
+class CycleCheck:
+    """A design's standard-cycle time from the verified TOPP (:func:`cycle_check`).
+
+    Attributes
+    ----------
+    centres : tuple of (3,) floats
+    cycle_times : tuple of float
+        Per centre, A -> B and back (s): twice the time-optimal move, which the same limits
+        make equal both ways (the reversed move is the time-reversed trajectory).
+    cycle_time : float
+        Their mean (s).
+    gridpoints : tuple of int
+        Final TOPP grid per centre (after refinement).
+    verified : bool
+        Every TOPP solution passed the check between gridpoints.
+    binding : tuple of dict
+        Per centre, intervals on which each limit binds (``ToppResult.summary``).
+    """
+
+    centres: tuple
+    cycle_times: tuple[float, ...]
+    cycle_time: float
+    gridpoints: tuple[int, ...]
+    verified: bool
+    binding: tuple[dict[str, int], ...]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"centres": [list(c) for c in self.centres], "cycle_times": list(self.cycle_times),
+                "cycle_time": self.cycle_time, "gridpoints": list(self.gridpoints),
+                "verified": self.verified, "binding": list(self.binding)}
+
+
+def cycle_check(design: Design, centres, *, n_gridpoints: int = CYCLE_CHECK_GRIDPOINTS,
+                gridpoints: Sequence[np.ndarray] | None = None,
+                refine: bool = True) -> CycleCheck:
+    """Standard-cycle time of ``design`` at ``centres`` with :func:`hybrid5.optim.topp.topp`.
+
+    Each move is :class:`~hybrid5.optim.paths.JointPath` of
+    :func:`~hybrid5.optim.paths.standard_cycle`, timed under ``Limits.from_design`` (joint
+    torque and speed) with the exact :class:`~hybrid5.kinematics.dynamics.Dynamics`, on
+    ``n_gridpoints`` uniform gridpoints (or the given ``gridpoints`` per centre), refined until
+    the check between gridpoints passes (``refine``).
+
+    Raises
+    ------
+    InfeasibleError
+        A move leaves the design's workspace, or no motion meets the limits.
+    """
+    robot = Robot(design)
+    dynamics = Dynamics(robot, jit=False)
+    limits = Limits.from_design(design)
+    times, sizes, binding, verified = [], [], [], True
+    for k, c in enumerate(centres):
+        grid = None if gridpoints is None else gridpoints[k]
+        res = topp(JointPath(robot, standard_cycle(c)), limits, dynamics=dynamics,
+                   n_gridpoints=n_gridpoints, gridpoints=grid, refine=refine)
+        times.append(2.0 * res.duration)
+        sizes.append(int(res.s.shape[0]))
+        binding.append(res.summary()["binding_intervals"])
+        verified &= bool(res.verification.passed)
+    return CycleCheck(tuple(tuple(c) for c in centres), tuple(times), float(np.mean(times)),
+                      tuple(sizes), verified, tuple(binding))
+
+
+@dataclass(frozen=True)
+class CycleEvaluation:
+    """A design judged for the cycle problem (kinematics with ``evaluate``, time with
+    :func:`cycle_check`); ``cycle_time`` is NaN when the design is kinematically infeasible."""
+
+    feasible: bool
+    cycle_time: float
+    min_condition: float
+    worst: str = ""
+
+
+def evaluate_cycle(problem: CycleProblem, values: Mapping[str, float], *,
+                   n_gridpoints: int = CYCLE_CHECK_GRIDPOINTS,
+                   poses: np.ndarray | None = None) -> CycleEvaluation:
+    """Judge design-variable values: kinematic constraints on the NLP samples (numpy ``Robot``),
+    then the verified cycle time; an invalid or infeasible design is infeasible, not an error."""
+    full = problem.base_values
+    full.update(values)
+    poses = problem.workspace.samples(1) if poses is None else poses
+    try:
+        design = design_with(problem.design, full)
+    except DesignError as err:
+        return CycleEvaluation(False, math.nan, math.nan, f"invalid design: {err}")
+    ev = evaluate(design, poses, problem.k_min)
+    if not ev.feasible:
+        return CycleEvaluation(False, math.nan, ev.min_condition, ev.worst)
+    try:
+        check = cycle_check(design, problem.centres, n_gridpoints=n_gridpoints)
+    except (InfeasibleError, SolverError) as err:
+        return CycleEvaluation(False, math.nan, ev.min_condition, f"cycle: {err}")
+    return CycleEvaluation(True, check.cycle_time, ev.min_condition)
+
+
+@dataclass
+class CycleResult(SolveResult):
+    """Outcome of one cycle-synthesis solve.
+
+    Attributes
+    ----------
+    problem : CycleProblem
+    values : dict of str to float
+        Every design variable at the optimum (varied or not).
+    design : Design
+        The complete optimal design.
+    cycle_time : float
+        The NLP's objective: mean standard-cycle time over the centres (s).
+    cycle_times : list of float
+        Per centre (s), A -> B and back.
+    profiles : list of (s, sd) arrays
+        The NLP's grid (m) and path speed (m/s) per centre.
+    binding : dict of str to int
+        Intervals (all centres) on which each TOPP limit binds (row within ``BINDING_TOL``).
+    active : list of str
+        Kinematic constraints and variable bounds that bind (as in :class:`SynthesisResult`).
+    min_condition : float
+    min_margin : dict of str to float
+    start : dict of str to float
+    start_cycle_time : float
+        The NLP's objective at the starting point (the start design's time on the NLP grid).
+    """
+
+    problem: CycleProblem | None = None
+    values: dict[str, float] = field(default_factory=dict)
+    design: Design | None = None
+    cycle_time: float = math.nan
+    cycle_times: list[float] = field(default_factory=list)
+    profiles: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+    binding: dict[str, int] = field(default_factory=dict)
+    active: list[str] = field(default_factory=list)
+    min_condition: float = math.nan
+    min_margin: dict[str, float] = field(default_factory=dict)
+    start: dict[str, float] = field(default_factory=dict)
+    start_cycle_time: float = math.nan
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready summary: objective, binding limits, constraints, status, times."""
+        return {"status": self.status.value, "success": self.success, "message": self.message,
+                "cycle_time": self.cycle_time, "cycle_times": self.cycle_times,
+                "values": self.values, "binding": self.binding, "active": self.active,
+                "min_condition": self.min_condition, "min_margin": self.min_margin,
+                "start": self.start, "start_cycle_time": self.start_cycle_time,
+                "solver": self.stats.solver, "iterations": self.stats.iterations,
+                "times": self.stats.times, "total_time": self.stats.total_time,
+                "problem": self.problem.as_dict() if self.problem else None}
+
+
+def _guess_profile(design_values: Mapping[str, float], problem: CycleProblem, path,
+                   s: np.ndarray) -> np.ndarray:
+    """Path speeds on the NLP grid ``s`` for the starting design: the TOPP-RA optimum of the
+    same transcription (same grid, no refinement), or, where the start cannot follow the path,
+    a slow half-sine."""
+    try:
+        design = design_with(problem.design, design_values)
+        robot = Robot(design)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", InaccurateSolutionWarning)
+            res = topp(JointPath(robot, path), Limits.from_design(design),
+                       dynamics=Dynamics(robot, jit=False), gridpoints=s, refine=False)
+        sd = np.interp(s, res.s, res.sd)
+    except (DesignError, InfeasibleError, SolverError):
+        sd = 0.2 * np.sin(math.pi * s / s[-1])
+    sd[1:-1] = np.maximum(sd[1:-1], 10.0 * SD_MIN)
+    sd[[0, -1]] = 0.0
+    return sd
+
+
+class CycleNLP:
+    r"""The CasADi/IPOPT transcription of a :class:`CycleProblem`, built once.
+
+    Decision vector ``w = (x, u_1 .. u_n, sd^1, ..., sd^m)``: the varied design values, the
+    kinematic problem's auxiliary ``u`` per workspace sample, and the path speed
+    :math:`\dot s_i` at every gridpoint of each centre's grid (0 at both ends: rest to rest).
+    With :math:`b_i = \dot s_i^2` and :math:`a_i = (b_{i+1} - b_i)/(2\Delta_i)` (constant
+    :math:`\ddot s` on interval :math:`i`; Verscheure et al. 2009, "Time-optimal path tracking
+    for robots: a convex optimization approach", IEEE TAC 54(10), doi:10.1109/TAC.2009.2028959),
+    each move's time is :math:`\sum_i 2\Delta_i/(\dot s_i + \dot s_{i+1})`, and on every
+    interval the torque rows :math:`|A a_i + B b + C| \le \tau_{max}` hold at both of its ends
+    (right-sided path derivatives at :math:`s_i` with :math:`b_i`, left-sided at
+    :math:`s_{i+1}` with :math:`b_{i+1}`: the interpolation scheme of
+    :func:`hybrid5.optim.topp.path_constraints`, so that on the same grid the NLP and TOPP-RA
+    solve the same problem), the speed rows :math:`|\dot s\,q'_j| \le \dot q_{j,max}` likewise.
+    :math:`A, B, C, q', \tau_{max}, \dot q_{max}` are CasADi expressions of the design values
+    (:func:`_cycle_row_function`). Objective: the mean over the centres of twice the move's time
+    (there and back). The kinematic constraints are :class:`KinematicNLP`'s.
+    """
+
+    def __init__(self, problem: CycleProblem):
+        start = time.perf_counter()
+        self.problem = problem
+        design = problem.design
+        self.poses = problem.workspace.samples(1)
+        n = self.poses.shape[0]
+        self.n_samples = n
+        self.point = _point_function(design)
+        rows = _cycle_row_function(design)
+        nv = len(problem.vary)
+        x = ca.MX.sym("x", nv)
+        u = ca.MX.sym("u", n)
+        values = problem.base_values
+        values.update({name: x[i] for i, name in enumerate(problem.vary)})
+        g_kin, lbg, ubg = _kinematic_block(self.point, self.poses, values, u, problem.k_min,
+                                           design)
+        self.n_kinematic = len(lbg)
+        dvec = ca.vertcat(*(values[nm] for nm in DESIGN_PATH_VALUES))
+        self.paths = problem.tool_paths()
+        self.grids, speeds, blocks, moves = [], [], [], []
+        for k, path in enumerate(self.paths):
+            s = make_grid(path, problem.n_gridpoints)
+            m = s.shape[0] - 1
+            delta = np.diff(s)
+            sd = ca.MX.sym(f"sd{k}", m + 1)
+            acc = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * delta)
+            mapped = rows.map(m)
+            design_cols = ca.repmat(dvec, 1, m)
+            for ends, side, speed in ((s[:-1], "right", sd[:-1]), (s[1:], "left", sd[1:])):
+                derivs = [path(ends, order, side=side).T for order in (0, 1, 2)]
+                blocks.append(ca.vec(mapped(*derivs, design_cols, speed.T, acc.T)))
+            moves.append(2.0 * ca.sum1(2.0 * delta / (sd[:-1] + sd[1:])))
+            self.grids.append(s)
+            speeds.append(sd)
+        n_rows = sum(b.shape[0] for b in blocks)
+        lbg += [-1.0] * n_rows
+        ubg += [1.0] * n_rows
+        if problem.max_length is not None:
+            blocks.append(values["L1"] + values["L2"])
+            lbg.append(-math.inf)
+            ubg.append(problem.max_length)
+        w = ca.vertcat(x, u, *speeds)
+        g = ca.vertcat(g_kin, *blocks)
+        objective = sum(moves) / len(moves)
+        self.lbg, self.ubg = np.array(lbg), np.array(ubg)
+        lo = [problem.bounds[nm][0] for nm in problem.vary]
+        hi = [problem.bounds[nm][1] for nm in problem.vary]
+        sd_lo = np.concatenate([np.r_[0.0, np.full(s.shape[0] - 2, SD_MIN), 0.0]
+                                for s in self.grids])
+        sd_hi = np.concatenate([np.r_[0.0, np.full(s.shape[0] - 2, np.inf), 0.0]
+                                for s in self.grids])
+        self.lbw = np.concatenate([lo, np.full(n, 1e-6), sd_lo])
+        self.ubw = np.concatenate([hi, np.full(n, np.inf), sd_hi])
+        self.values = ca.Function("cycle_values", [w], [objective, g, *moves])
+        self.solver = ca.nlpsol("cycle_synthesis", "ipopt", {"x": w, "f": objective, "g": g},
+                                CYCLE_IPOPT_OPTIONS)
+        self.build_time = time.perf_counter() - start
+
+    def initial_guess(self, start: Mapping[str, float]) -> np.ndarray:
+        """Decision vector for starting values: ``u`` as :meth:`KinematicNLP.initial_guess`, the
+        path speeds from TOPP-RA on the same grids for the starting design
+        (:func:`_guess_profile`)."""
+        problem = self.problem
+        full = problem.base_values
+        full.update(start)
+        x0 = np.array([full[nm] for nm in problem.vary])
+        u0, _ = _condition_guess(problem.design, full, self.poses, problem.k_min)
+        sds = [_guess_profile(full, problem, path, s) for path, s in zip(self.paths, self.grids,
+                                                                          strict=True)]
+        return np.concatenate([x0, u0, *sds])
+
+    def _split(self, w: np.ndarray) -> list[np.ndarray]:
+        out, i = [], len(self.problem.vary) + self.n_samples
+        for s in self.grids:
+            out.append(w[i:i + s.shape[0]])
+            i += s.shape[0]
+        return out
+
+    def _binding(self, g: np.ndarray) -> dict[str, int]:
+        """Intervals (all centres) on which each TOPP row is within ``BINDING_TOL`` of its limit."""
+        counts: dict[str, int] = {}
+        i = self.n_kinematic
+        for s in self.grids:
+            m = s.shape[0] - 1
+            right = np.abs(g[i:i + 10 * m].reshape(m, 10))
+            left = np.abs(g[i + 10 * m:i + 20 * m].reshape(m, 10))
+            hit = np.maximum(right, left) >= 1.0 - BINDING_TOL
+            for j, name in enumerate(CYCLE_ROW_NAMES):
+                if hit[:, j].any():
+                    counts[name] = counts.get(name, 0) + int(hit[:, j].sum())
+            i += 20 * m
+        return dict(sorted(counts.items(), key=lambda kv: -kv[1]))
+
+    def solve(self, start: Mapping[str, float] | None = None) -> CycleResult:
+        """Solve from ``start`` (varied variables by name; default :func:`default_cycle_start`).
+
+        Raises
+        ------
+        InvalidInputError
+            A starting value outside its bounds, an unknown name, or a start where some
+            workspace sample does not assemble.
+        InfeasibleError
+            IPOPT detects local infeasibility, or its point fails the numpy check.
+        SolverError
+            Any other failure (iteration limit, numerical breakdown).
+        """
+        problem = self.problem
+        start = default_cycle_start(problem, self.poses) if start is None else dict(start)
+        unknown = sorted(set(start) - set(problem.vary))
+        if unknown:
+            raise InvalidInputError(f"start: variable(s) {unknown} are not varied; varied are "
+                                    f"{list(problem.vary)}")
+        missing = sorted(set(problem.vary) - set(start))
+        if missing:
+            raise InvalidInputError(f"start: no value for the varied variable(s) {missing}")
+        for nm, v in start.items():
+            lo, hi = problem.bounds[nm]
+            if not (math.isfinite(v) and lo <= v <= hi):
+                raise InvalidInputError(f"start[{nm!r}] = {v!r}: outside its bounds [{lo!r}, {hi!r}]")
+        if _n_unassembled(problem, start, self.poses):
+            raise InvalidInputError(f"start = {start}: some samples do not assemble there (the IK "
+                                    "has no real solution); start from a design that reaches "
+                                    "the whole cylinder, or at least assembles at every sample")
+        stats = SolveStats(solver="ipopt", attempts=1)
+        stats.times["build"] = self.build_time
+        with stats.timer("initial_guess"):
+            w0 = self.initial_guess(start)
+        start_time = float(self.values(w0)[0])
+        with stats.timer("solve"):
+            sol = self.solver(x0=w0, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
+        native = self.solver.stats()
+        stats.iterations = int(native.get("iter_count", 0))
+        status = from_ipopt(native.get("return_status", ""))
+        w = np.asarray(sol["x"]).ravel()
+        values = problem.full_values(w[:len(problem.vary)])
+        message = f"IPOPT: {native.get('return_status')} after {stats.iterations} iterations"
+        result = CycleResult(status=status, message=message, stats=stats, problem=problem,
+                             values=values, start=start, start_cycle_time=start_time)
+        if not status.is_success:
+            if status is Status.INFEASIBLE:
+                raise InfeasibleError(f"cycle synthesis is infeasible: {message}; no design "
+                                      f"within the bounds {problem.bounds} reaches the cylinder "
+                                      f"{problem.workspace.as_dict()} with inverse condition >= "
+                                      f"{problem.k_min} and follows the cycles (locally, from "
+                                      f"{start})")
+            raise SolverError(f"cycle synthesis failed: {message}", status=status)
+        with stats.timer("check"):
+            try:
+                design = design_with(problem.design, values, name=f"{problem.design.name}-cycle")
+            except DesignError as err:
+                raise SolverError(f"IPOPT's point is not a valid design: {err}",
+                                  status=Status.NUMERICAL_ERROR) from None
+            ev = evaluate(design, self.poses, problem.k_min)
+            if not ev.feasible:
+                raise InfeasibleError(f"IPOPT reported {native.get('return_status')} but its "
+                                      f"design fails the numpy check on the NLP samples: {ev.worst}")
+            out = self.values(w)
+            g = np.asarray(out[1]).ravel()
+            margins = _point_values(self.point, design, self.poses)
+        result.design = design
+        result.cycle_time = float(out[0])
+        result.cycle_times = [float(v) for v in out[2:]]
+        result.profiles = list(zip(self.grids, self._split(w), strict=True))
+        result.solution = {"w": w}
+        result.binding = self._binding(g)
+        result.min_condition = ev.min_condition
+        result.min_margin = _margin_summary(margins)
+        result.active = _active(problem, values, result.min_margin, ev.min_condition)
+        if problem.max_length is not None and ev.objective > problem.max_length - 1e-7:
+            result.active.append(f"L1 + L2 <= {problem.max_length}")
+        check_status(status, message)
+        return result
+
+
+def default_cycle_start(problem: CycleProblem, poses: np.ndarray | None = None) -> dict[str, float]:
+    """The base design's values if they lie within the bounds and meet the kinematic
+    constraints; otherwise the geometry of :func:`default_start` for the kinematic problem over
+    the varied lengths (the best-conditioned Latin-hypercube design that assembles everywhere)
+    with the base gear ratio clipped to its bounds.
+
+    Raises
+    ------
+    InfeasibleError
+        No candidate assembles at every sample (see :func:`default_start`).
+    """
+    poses = problem.workspace.samples(1) if poses is None else poses
+    base = {nm: problem.base_values[nm] for nm in problem.vary}
+    inside = all(problem.bounds[nm][0] <= v <= problem.bounds[nm][1] for nm, v in base.items())
+    if inside and evaluate(problem.design, poses, problem.k_min).feasible:
+        return base
+    out = {}
+    lengths = tuple(nm for nm in problem.vary if nm != "gear")
+    if lengths:
+        kin = KinematicProblem(problem.design, problem.workspace, k_min=problem.k_min,
+                               vary=lengths, bounds={nm: problem.bounds[nm] for nm in lengths})
+        out.update(default_start(kin, poses))
+    if "gear" in problem.vary:
+        lo, hi = problem.bounds["gear"]
+        out["gear"] = min(max(base["gear"], lo), hi)
+    return out
+
+
+def solve_cycle(problem: CycleProblem, start: Mapping[str, float] | None = None, *,
+                nlp: CycleNLP | None = None) -> CycleResult:
+    """Solve the cycle synthesis problem with IPOPT (see :class:`CycleNLP`).
+
+    Parameters
+    ----------
+    problem : CycleProblem
+    start : mapping, optional
+        Starting values of the varied variables (default :func:`default_cycle_start`).
+    nlp : CycleNLP, optional
+        A transcription already built for ``problem`` (to reuse it for several starts).
+
+    Returns
+    -------
+    CycleResult
+
+    Raises
+    ------
+    InfeasibleError, SolverError
+        See :meth:`CycleNLP.solve`.
+    """
+    if nlp is None:
+        nlp = CycleNLP(problem)
     elif nlp.problem is not problem:
         raise InvalidInputError("nlp: built for another problem")
     return nlp.solve(start)
