@@ -126,8 +126,15 @@ __all__ = [
 
 #: Default number of mesh intervals.
 DEFAULT_INTERVALS = 100
-#: IPOPT tolerances and iteration budget.
-IPOPT_TOL = 1e-7
+#: IPOPT tolerances, iteration budget and quasi-Newton memory. A solve whose scaled error stays
+#: below ``IPOPT_ACCEPTABLE_TOL`` for ``IPOPT_ACCEPTABLE_ITER`` iterations without reaching
+#: ``IPOPT_TOL`` stops as acceptable (``OPTIMAL_INACCURATE``, warns): with a limited-memory
+#: Hessian, singular arcs (e.g. a tool-speed limit) converge slowly although the duration has
+#: settled to about 1e-5.
+IPOPT_TOL = 1e-6
+IPOPT_ACCEPTABLE_TOL = 1e-4
+IPOPT_ACCEPTABLE_ITER = 10
+IPOPT_HISTORY = 20
 IPOPT_CONSTR_TOL = 1e-8
 IPOPT_MAX_ITER = 200
 #: Smallest mesh a failed solve is retried from (the retry solves on half the intervals).
@@ -692,7 +699,9 @@ class _Transcription:
         opts = {"ipopt.hessian_approximation": "limited-memory", "ipopt.tol": IPOPT_TOL,
                 "ipopt.constr_viol_tol": IPOPT_CONSTR_TOL, "ipopt.max_iter": IPOPT_MAX_ITER,
                 "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
-                "ipopt.mu_strategy": "adaptive"}
+                "ipopt.mu_strategy": "adaptive", "ipopt.acceptable_tol": IPOPT_ACCEPTABLE_TOL,
+                "ipopt.acceptable_iter": IPOPT_ACCEPTABLE_ITER,
+                "ipopt.limited_memory_max_history": IPOPT_HISTORY}
         self.solver = ca.nlpsol(f"mintime_{N}", "ipopt", nlp, opts)
         self.constraints = ca.Function("mintime_g", [x, p], [g_all])
 

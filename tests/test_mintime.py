@@ -1,0 +1,212 @@
+"""Minimum-time motion (hybrid5.optim.mintime): closed form, relaxation of TOPP, obstacles,
+verification between nodes, MuJoCo tracking, bad input, plots."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hybrid5.kinematics import Design, InvalidInputError, Robot, UnreachablePoseError
+from hybrid5.optim.mintime import (
+    Box,
+    MinTimePlanner,
+    plot_tool_path,
+    plot_torques,
+    standard_obstacle,
+    track_in_mujoco,
+    verify_trajectory,
+    warm_start_path,
+)
+from hybrid5.optim.paths import JointPath, line, standard_cycle
+from hybrid5.optim.status import InfeasibleError, Status
+from hybrid5.optim.topp import Limits, topp
+
+A = np.array([-0.1525, 0.0, -0.85, 0.0, 0.0])
+B = np.array([0.1525, 0.0, -0.85, 0.0, math.pi / 2])
+N_FAST = 40
+
+
+@pytest.fixture(scope="module")
+def planner():
+    return MinTimePlanner(Robot(Design.load("wu2017")))
+
+
+@pytest.fixture(scope="module")
+def free(planner):
+    return planner.solve(A, B, n_intervals=N_FAST)
+
+
+@pytest.fixture(scope="module")
+def obstacle(planner):
+    return planner.solve(A, B, n_intervals=N_FAST, floor=-0.85, keep_out=[standard_obstacle()])
+
+
+def test_pure_roll_matches_bang_coast_bang(planner):
+    """Roll only: the tool turns about its own axis with constant inertia N²J + I_axial and no
+    gravity, so the optimum is the closed-form bang-coast-bang T = Δ/ω + ω/a."""
+    design = planner.robot.design
+    start = np.array([0.0, 0.0, -0.85, 0.0, 0.0])
+    goal = np.array([0.0, 0.0, -0.85, 0.0, 1.2])
+    inertia = (design.drives.gear_ratio[4] ** 2 * design.drives.rotor_inertia[4]
+               + design.body.tool_inertia_axial)
+    acc = design.drives.peak_torque[4] / inertia
+    omega = design.drives.max_speed[4]
+    exact = 1.2 / omega + omega / acc
+    res = planner.solve(start, goal, n_intervals=N_FAST)
+    assert res.status is Status.OPTIMAL
+    # the mesh solution is a restriction of the continuous problem: never faster, and close
+    assert exact * (1 - 1e-6) <= res.duration <= exact * 1.005
+    assert res.verification.passed
+
+
+def test_free_path_is_never_slower_than_the_straight_line(planner, free):
+    """The free-path problem relaxes the straight line (same ends, same roll, same limits)."""
+    jp = JointPath(planner.robot, line(A, B))
+    along_line = topp(jp, Limits.from_design(planner.robot.design), dynamics=planner.dynamics)
+    assert free.status is Status.OPTIMAL
+    assert free.duration <= along_line.duration
+    assert free.warm_duration == pytest.approx(along_line.duration, rel=0.01)
+    assert free.gain > 0.0
+    assert free.verification.passed
+    assert free.verification.max_violation <= 0.01
+
+
+def test_obstacle_beats_the_gate_path_and_clears_the_box(planner, obstacle):
+    gate = topp(JointPath(planner.robot, standard_cycle()),
+                Limits.from_design(planner.robot.design), dynamics=planner.dynamics)
+    assert obstacle.status is Status.OPTIMAL
+    assert obstacle.duration < gate.duration
+    ver = obstacle.verification
+    assert ver.passed
+    names = {c.name for c in ver.clearances}
+    assert names == {"floor", "keep-out standard obstacle"}
+    # resampled 20 points per interval, independently of the solver's own points
+    t = np.linspace(0.0, obstacle.duration, 20 * N_FAST + 1)
+    tip = obstacle.tip(t)
+    assert standard_obstacle().depth(tip).max() <= 1e-4
+    assert tip[:, 2].min() >= -0.85 - 1e-9
+
+
+def test_trajectory_is_consistent_and_rest_to_rest(planner, free):
+    """Nodes follow the exact integration of the interval accelerations; ends at rest at the
+    requested poses; node torques from the numpy dynamics respect the limits."""
+    h = np.diff(free.t)
+    assert np.allclose(h, free.duration / N_FAST)
+    q_next = free.q[:-1] + h[:, None] * free.qd[:-1] + 0.5 * h[:, None] ** 2 * free.qdd
+    assert np.allclose(q_next, free.q[1:], atol=1e-9)
+    assert np.allclose(free.qd[:-1] + h[:, None] * free.qdd, free.qd[1:], atol=1e-6)
+    assert np.allclose(free.qd[[0, -1]], 0.0)
+    assert np.allclose(planner.robot.fk(free.q[[0, -1]]), np.vstack([A, B]), atol=1e-9)
+    tau = planner.dynamics.inverse_dynamics(free.q[:-1], free.qd[:-1], free.qdd)
+    assert (np.abs(tau) <= free.limits.joint_torque * (1 + 1e-6)).all()
+    # time-optimal: some torque or speed limit is active on (nearly) every interval
+    speed = np.abs(free.qd[:-1]) / free.limits.joint_speed
+    active = np.maximum((np.abs(tau) / free.limits.joint_torque).max(1), speed.max(1))
+    assert np.mean(active > 0.98) > 0.9
+
+
+def test_verification_catches_violations(free):
+    """Tighten the limits after the fact: the check must report the excess."""
+    from dataclasses import replace
+
+    tight = replace(free, limits=Limits(joint_torque=free.limits.joint_torque * 0.5,
+                                        joint_speed=free.limits.joint_speed))
+    ver = verify_trajectory(tight)
+    assert not ver.passed
+    assert ver.worst.name.startswith("joint torque")
+    assert ver.worst.ratio > 1.5
+    boxed = replace(free, boxes=(Box([-0.05, -0.05, -0.9], [0.05, 0.05, -0.8], "wall"),))
+    ver = verify_trajectory(boxed)
+    assert ver.max_penetration > 0.01 and not ver.passed
+
+
+def test_tool_speed_limit(planner):
+    """A tool-speed limit gives a singular arc, where the limited-memory Hessian converges slowly:
+    the solve may stop as acceptable, and then says so with a warning."""
+    import warnings
+
+    from hybrid5.optim.status import InaccurateSolutionWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = planner.solve(A, B, n_intervals=N_FAST,
+                            limits=Limits.from_design(planner.robot.design, tool_speed=1.5))
+    assert res.success
+    assert (res.status is Status.OPTIMAL) == (not caught)
+    assert all(issubclass(w.category, InaccurateSolutionWarning) for w in caught)
+    smp = res.sample(5000.0)
+    assert smp.tool_speed.max() <= 1.5 * 1.01
+    assert smp.tool_speed.max() >= 1.5 * 0.99
+
+
+def test_mujoco_tracks_the_trajectory(free):
+    """Open loop, driven by its own torques, MuJoCo's model follows the plan: the tip within
+    1 mm over a 305 mm move, every joint within 0.01 rad."""
+    tr = track_in_mujoco(free)
+    assert free.tracking is tr
+    assert tr.t[-1] == pytest.approx(free.duration, abs=tr.timestep)
+    assert tr.max_tip_error < 1e-3
+    assert (tr.max_joint_error < 1e-2).all()
+
+
+def test_warm_start_path_goes_over_the_box():
+    path = warm_start_path(A, B, [standard_obstacle()])
+    tip = path.tip(np.linspace(0.0, path.length, 2000))
+    assert standard_obstacle().depth(tip).max() <= 1e-9
+    assert warm_start_path(A, B).length == pytest.approx(line(A, B).length)
+
+
+@pytest.mark.parametrize(("kwargs", "error", "match"), [
+    ({"start": [0.0, 0.0, -0.3, 0.0, 0.0]}, UnreachablePoseError, "arm"),
+    ({"goal": [0.1525, 0.0, math.nan, 0.0, 0.0]}, InvalidInputError, "z"),
+    ({"goal": [0.0, 0.0, -0.84, 0.0, 0.0], "keep_out": [standard_obstacle()]},
+     InvalidInputError, "inside keep-out"),
+    ({"floor": -0.80}, InvalidInputError, "below the floor"),
+    ({"n_intervals": 2}, InvalidInputError, "n_intervals"),
+    ({"keep_out": [[0.1, 0.0, 0.0, 0.0, 0.1, 0.1]]}, InvalidInputError, "x_min"),
+    ({"clearance": -1.0}, InvalidInputError, "clearance"),
+])
+def test_bad_input_is_rejected_before_solving(planner, kwargs, error, match):
+    args = {"start": A, "goal": B, **kwargs}
+    cached = len(planner._cache)
+    with pytest.raises(error, match=match):
+        planner.solve(args.pop("start"), args.pop("goal"), **args)
+    assert len(planner._cache) == cached  # nothing was built or solved
+
+
+def test_gravity_beyond_the_torque_limit_is_infeasible(planner):
+    weak = Limits(joint_torque=np.full(5, 1e-3), joint_speed=planner.qd_scale)
+    with pytest.raises(InfeasibleError, match="held at rest") as info:
+        planner.solve(A, B, limits=weak, n_intervals=N_FAST)
+    assert info.value.which.startswith("joint torque")
+
+
+def test_plots_return_figures(obstacle):
+    ax = plot_tool_path(obstacle)
+    assert ax.get_xlabel() == "x (mm)"
+    assert len(ax.patches) == 1
+    ax = plot_torques(obstacle)
+    assert len(ax.lines) == 7
+
+
+def test_csv_columns(free, tmp_path):
+    out = free.to_csv(tmp_path / "traj.csv", rate=2000.0)
+    header = out.read_text().splitlines()[0].split(",")
+    assert header == ["t"] + [f"{k}{j}" for k in ("q", "qd", "qdd", "tau") for j in range(1, 6)]
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert data[-1, 0] == pytest.approx(free.duration)
+    assert np.abs(data[:, 16:21] / free.limits.joint_torque).max() <= 1.01
+
+
+@pytest.mark.slow
+def test_mesh_convergence_and_speed(planner):
+    """Durations converge (<= 0.5 % from 100 to 200 intervals), 100 intervals solve fast."""
+    r100 = planner.solve(A, B, n_intervals=100, floor=-0.85, keep_out=[standard_obstacle()])
+    r100 = planner.solve(A, B, n_intervals=100, floor=-0.85, keep_out=[standard_obstacle()])
+    assert r100.stats.times["ipopt"] <= 2.0
+    r200 = planner.solve(A, B, n_intervals=200, floor=-0.85, keep_out=[standard_obstacle()],
+                         warm_start=r100)
+    assert abs(r200.duration / r100.duration - 1.0) <= 0.005
+    assert r200.verification.passed
