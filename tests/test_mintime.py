@@ -119,7 +119,8 @@ def test_verification_catches_violations(free):
     assert ver.worst.ratio > 1.5
     boxed = replace(free, boxes=(Box([-0.05, -0.05, -0.9], [0.05, 0.05, -0.8], "wall"),))
     ver = verify_trajectory(boxed)
-    assert ver.max_penetration > 0.01 and not ver.passed
+    assert ver.max_penetration > 0.01
+    assert not ver.passed
 
 
 def test_tool_speed_limit(planner):
