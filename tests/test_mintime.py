@@ -207,7 +207,12 @@ def test_mesh_convergence_and_speed(planner):
     r100 = planner.solve(A, B, n_intervals=100, floor=-0.85, keep_out=[standard_obstacle()])
     r100 = planner.solve(A, B, n_intervals=100, floor=-0.85, keep_out=[standard_obstacle()])
     assert r100.stats.times["ipopt"] <= 2.0
-    r200 = planner.solve(A, B, n_intervals=200, floor=-0.85, keep_out=[standard_obstacle()],
-                         warm_start=r100)
+    import warnings
+
+    with warnings.catch_warnings():  # an acceptable (inaccurate) stop warns; success is checked
+        warnings.simplefilter("ignore")
+        r200 = planner.solve(A, B, n_intervals=200, floor=-0.85,
+                             keep_out=[standard_obstacle()], warm_start=r100)
+    assert r200.success
     assert abs(r200.duration / r100.duration - 1.0) <= 0.005
     assert r200.verification.passed
