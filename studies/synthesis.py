@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import asdict, dataclass, field
 from importlib.metadata import version
 from pathlib import Path
@@ -33,7 +34,7 @@ import numpy as np
 from hybrid5.kinematics import Design, Robot
 from hybrid5.kinematics.errors import InvalidInputError
 from hybrid5.optim import synthesis as sy
-from hybrid5.optim.status import SolverError
+from hybrid5.optim.status import InaccurateSolutionWarning, SolverError
 
 from . import sweep
 
@@ -421,3 +422,305 @@ def _clean(value):
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
+
+
+# --- the cycle (co-design) study ----------------------------------------------------------------
+
+#: Uniform TOPP gridpoints of the sweep's evaluation (refined until verified), also applied to
+#: the IPOPT optimum for the comparison.
+CYCLE_SWEEP_GRIDPOINTS = 200
+#: Designs per cycle-sweep chunk (each costs about 0.3 s per centre).
+CYCLE_SWEEP_CHUNK = 32
+
+
+@dataclass(frozen=True)
+class CycleStudyConfig:
+    """Everything a cycle-synthesis study depends on.
+
+    Attributes
+    ----------
+    design, workspace, k_min, vary, bounds
+        As :class:`StudyConfig` (``vary`` may include ``gear``).
+    centres : tuple of (3,) floats or None
+        Cycle centres (m); default :func:`hybrid5.optim.synthesis.default_centres`.
+    n_gridpoints : int
+        NLP gridpoints per centre.
+    check_gridpoints : int
+        Uniform gridpoints of the verified TOPP recomputation of the optimum and of wu2017.
+    points : int
+        Sweep values per varied variable (>= 2; 0 skips the sweep).
+    starts : int
+        Extra IPOPT runs from seeded Latin-hypercube starts (0: none).
+    pareto : tuple of float
+        Caps on ``L1 + L2`` (m) for a Pareto front of cycle time against compactness.
+    seed : int
+    """
+
+    design: str = "wu2017"
+    workspace: tuple[float, float, float] = (0.3, 0.2, -0.70)
+    k_min: float = 0.3
+    vary: tuple[str, ...] = ("R-r", "L1", "L2", "gear")
+    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+    centres: tuple[tuple[float, float, float], ...] | None = None
+    n_gridpoints: int = sy.CYCLE_GRIDPOINTS
+    check_gridpoints: int = sy.CYCLE_CHECK_GRIDPOINTS
+    points: int = 5
+    starts: int = 0
+    pareto: tuple[float, ...] = ()
+    seed: int = 0
+
+    def __post_init__(self):
+        for key, low in (("points", 0), ("starts", 0), ("seed", 0), ("check_gridpoints", 10)):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise InvalidInputError(f"{key} = {value!r}: expected an integer >= {low}")
+        if self.points == 1:
+            raise InvalidInputError("points = 1: a sweep needs >= 2 values per variable (or 0)")
+        object.__setattr__(self, "vary", sy.parse_vary(self.vary))
+        for cap in self.pareto:
+            if not (math.isfinite(cap) and cap > 0):
+                raise InvalidInputError(f"pareto: L1 + L2 cap {cap!r} m must be finite and > 0")
+
+    def problem(self, max_length: float | None = None) -> sy.CycleProblem:
+        """The validated :class:`~hybrid5.optim.synthesis.CycleProblem`."""
+        return sy.CycleProblem(Design.load(self.design), sy.Cylinder(*self.workspace),
+                               k_min=self.k_min, vary=self.vary, bounds=dict(self.bounds),
+                               centres=self.centres, n_gridpoints=self.n_gridpoints,
+                               max_length=max_length)
+
+
+def _cycle_spec(problem: sy.CycleProblem) -> dict[str, Any]:
+    return {"design_toml": problem.design.to_toml(),
+            "workspace": (problem.workspace.radius, problem.workspace.height,
+                          problem.workspace.z_top),
+            "k_min": problem.k_min, "vary": list(problem.vary),
+            "bounds": {k: list(v) for k, v in problem.bounds.items()},
+            "centres": [list(c) for c in problem.centres], "n_gridpoints": problem.n_gridpoints}
+
+
+def _cycle_problem_from(spec: dict) -> sy.CycleProblem:
+    return sy.CycleProblem(Design.from_toml(spec["design_toml"]), sy.Cylinder(*spec["workspace"]),
+                           k_min=spec["k_min"], vary=tuple(spec["vary"]),
+                           bounds={k: tuple(v) for k, v in spec["bounds"].items()},
+                           centres=tuple(tuple(c) for c in spec["centres"]),
+                           n_gridpoints=spec["n_gridpoints"])
+
+
+def _cycle_sweep_chunk(spec: dict) -> dict[str, np.ndarray]:
+    """Judge a block of designs with :func:`~hybrid5.optim.synthesis.evaluate_cycle` (kinematic
+    constraints, then the verified TOPP at every centre)."""
+    start = time.process_time()
+    problem = _cycle_problem_from(spec)
+    poses = problem.workspace.samples(1)
+    rows = np.asarray(spec["values"])
+    out = [sy.evaluate_cycle(problem, dict(zip(problem.vary, row, strict=True)),
+                             n_gridpoints=spec["sweep_gridpoints"], poses=poses) for row in rows]
+    return {"values": rows, "feasible": np.array([e.feasible for e in out]),
+            "cycle_time": np.array([e.cycle_time for e in out]),
+            "cpu_seconds": np.array(time.process_time() - start)}
+
+
+def run_cycle_sweep(problem: sy.CycleProblem, points: int, workdir: Path, client) -> dict[str, Any]:
+    """Brute-force cycle sweep on Dask over the regular grid of :func:`sweep_grid`."""
+    grid = sweep_grid(problem, points)
+    base = {**_cycle_spec(problem), "sweep_gridpoints": CYCLE_SWEEP_GRIDPOINTS}
+    specs = [{**base, "values": grid[i:i + CYCLE_SWEEP_CHUNK]}
+             for i in range(0, len(grid), CYCLE_SWEEP_CHUNK)]
+    stamp = sweep.fingerprint("cycle-sweep", base, points, version("hybrid5"))
+    report = sweep.run_sweep(_cycle_sweep_chunk, specs, workdir, stamp=stamp, client=client,
+                             progress=False, description="cycle-sweep")
+    chunks = sweep.load_chunks(workdir, len(specs))
+    feasible = np.concatenate([c["feasible"] for c in chunks])
+    times = np.concatenate([c["cycle_time"] for c in chunks])
+    out = {"points": points, "n_designs": len(grid), "n_feasible": int(feasible.sum()),
+           "wall_seconds": report.seconds, "chunks_reused": len(report.reused),
+           "cpu_seconds": float(sum(float(c["cpu_seconds"]) for c in chunks)),
+           "evaluation_gridpoints": CYCLE_SWEEP_GRIDPOINTS,
+           "values": grid, "feasible": feasible, "cycle_time": times}
+    if feasible.any():
+        i = int(np.flatnonzero(feasible)[np.nanargmin(times[feasible])])
+        out["best"] = {"values": dict(zip(problem.vary, grid[i].tolist(), strict=True)),
+                       "cycle_time": float(times[i])}
+    return out
+
+
+def _best_of(results: list) -> Any:
+    ok = [r for r in results if r is not None]
+    return min(ok, key=lambda r: r.cycle_time) if ok else None
+
+
+def _try_solve(problem, nlp, start) -> tuple[Any, str]:
+    try:
+        return sy.solve_cycle(problem, start, nlp=nlp), "optimal"
+    except (SolverError, InvalidInputError) as err:
+        status = err.status.value if isinstance(err, SolverError) else "bad_start"
+        return None, status
+
+
+def run_cycle_study(config: CycleStudyConfig, out_dir: str | Path, *, scheduler: str | None = None,
+                    n_workers: int | None = None) -> dict[str, Any]:
+    """Run the cycle study; return the summary, the result and the sweep arrays.
+
+    1. IPOPT from the default start (the base design when it meets the kinematic constraints),
+       timed (NLP build + solve);
+    2. the optimum's cycle time recomputed with the verified TOPP on the written design, on the
+       NLP's grids (same transcription) and on a fine grid (``check_gridpoints``), with
+       wu2017's on the fine grid;
+    3. the dense kinematic recheck (:func:`hybrid5.optim.synthesis.recheck`);
+    4. the brute-force sweep on Dask (``points`` values per variable), each design timed by the
+       verified TOPP; IPOPT again from the sweep's best design and from ``starts``
+       Latin-hypercube starts, keeping the best optimum;
+    5. the Pareto front: the optimum under ``L1 + L2 <= cap`` for each cap of ``pareto``.
+    """
+    out_dir = Path(out_dir)
+    problem = config.problem()
+    start = time.perf_counter()
+    nlp = sy.CycleNLP(problem)
+    first = sy.solve_cycle(problem, nlp=nlp)
+    ipopt_seconds = time.perf_counter() - start
+    candidates = [first]
+    summary: dict[str, Any] = {"config": {**asdict(config), "vary": list(config.vary)},
+                               "hybrid5_version": version("hybrid5"), "ipopt_seconds": ipopt_seconds,
+                               "first_solve": first.summary()}
+    arrays = None
+    if config.points:
+        with sweep.dask_client(scheduler, n_workers=n_workers) as client:
+            arrays = run_cycle_sweep(problem, config.points, out_dir / "cycle-sweep-chunks", client)
+        sw = {k: v for k, v in arrays.items() if not isinstance(v, np.ndarray)}
+        summary["sweep"] = sw
+        if "best" in sw:
+            res, status = _try_solve(problem, nlp, sw["best"]["values"])
+            sw["ipopt_from_best"] = status
+            candidates.append(res)
+    if config.starts:
+        pool = sy.latin_hypercube(problem.bounds, MULTISTART_POOL * config.starts, config.seed)
+        poses = problem.workspace.samples(1)
+        starts = [dict(zip(problem.vary, row.tolist(), strict=True)) for row in pool]
+        starts = [s for s in starts if not sy._n_unassembled(problem, s, poses)][:config.starts]
+        statuses = []
+        for s in starts:
+            res, status = _try_solve(problem, nlp, s)
+            statuses.append(status)
+            candidates.append(res)
+        summary["multistart"] = {"n_starts": len(starts), "status": statuses,
+                                 "cycle_time": [None if r is None else r.cycle_time
+                                                for r in candidates[-len(starts):]]}
+    optimum = _best_of(candidates)
+    summary["optimum"] = optimum.summary()
+    with warnings.catch_warnings():  # unrefined on purpose: the NLP's own transcription
+        warnings.simplefilter("ignore", InaccurateSolutionWarning)
+        same = sy.cycle_check(optimum.design, problem.centres, gridpoints=nlp.grids, refine=False)
+    fine = sy.cycle_check(optimum.design, problem.centres, n_gridpoints=config.check_gridpoints)
+    base = sy.cycle_check(problem.design, problem.centres, n_gridpoints=config.check_gridpoints)
+    summary["check"] = {
+        "same_grid": same.as_dict(), "fine": fine.as_dict(),
+        "nlp_vs_same_grid": (optimum.cycle_time - same.cycle_time) / same.cycle_time,
+        "nlp_vs_fine": (optimum.cycle_time - fine.cycle_time) / fine.cycle_time}
+    kin = sy.evaluate(problem.design, problem.workspace.samples(1), problem.k_min)
+    summary["base_design"] = {"name": problem.design.name, "values": sy._base_values(problem.design),
+                              "kinematically_feasible": kin.feasible,
+                              "min_condition": kin.min_condition, "check": base.as_dict(),
+                              "cycle_time": base.cycle_time}
+    summary["gain_over_base"] = (base.cycle_time - fine.cycle_time) / base.cycle_time
+    summary["recheck"] = sy.recheck(problem, optimum.design).as_dict()
+    if arrays is not None and "best" in summary["sweep"]:
+        sw = summary["sweep"]
+        ours = sy.evaluate_cycle(problem, {n: optimum.values[n] for n in problem.vary},
+                                 n_gridpoints=CYCLE_SWEEP_GRIDPOINTS)
+        best = sw["best"]["cycle_time"]
+        sw["ipopt_evaluated_like_sweep"] = ours.cycle_time
+        sw["ipopt_at_least_as_good"] = bool(ours.cycle_time <= best * (1 + SWEEP_TOLERANCE))
+        sw["ipopt_gain"] = (best - ours.cycle_time) / best
+        sw["speedup_cpu"] = sw["cpu_seconds"] / ipopt_seconds
+        sw["speedup_wall"] = sw["wall_seconds"] / ipopt_seconds
+    if config.pareto:
+        front = []
+        for cap in sorted(config.pareto):
+            pb = config.problem(max_length=cap)
+            res, status = _try_solve(pb, None, None)
+            if res is None:
+                try:
+                    res, status = sy.solve_cycle(pb, {n: optimum.values[n] for n in pb.vary}), \
+                        "optimal"
+                except (SolverError, InvalidInputError) as err:
+                    status = err.status.value if isinstance(err, SolverError) else "bad_start"
+            front.append({"max_length": cap, "status": status,
+                          "cycle_time": None if res is None else res.cycle_time,
+                          "length": None if res is None else res.values["L1"] + res.values["L2"],
+                          "values": None if res is None else {n: res.values[n] for n in pb.vary}})
+        summary["pareto"] = front
+    return {"summary": summary, "result": optimum, "sweep": arrays, "nlp": nlp,
+            "checks": {"optimum": fine, "base": base}}
+
+
+def plot_cycle_study(study: dict[str, Any], problem: sy.CycleProblem, path: Path) -> Path:
+    """Three panels: (a) swept designs (L1 + L2 against verified cycle time), the Pareto front,
+    the base design and the optimum; (b) time-optimal path speed along the move at each centre,
+    fine-grid TOPP of both designs and the NLP's gridpoints; (c) the optimum's joint torques
+    over the move at the first centre, as fractions of their limits."""
+    from matplotlib.figure import Figure
+
+    from hybrid5.optim.topp import plot_torques
+
+    summary, arrays, checks = study["summary"], study["sweep"], study["checks"]
+    opt, base = study["result"], summary["base_design"]
+    fig = Figure(figsize=(15, 4.6), layout="constrained")
+    ax, phase, torque = fig.subplots(1, 3)
+    if arrays is not None:
+        ok = arrays["feasible"]
+        vals = arrays["values"]
+        lengths = np.array([problem.full_values(row)["L1"] + problem.full_values(row)["L2"]
+                            for row in vals])
+        ax.scatter(lengths[ok], arrays["cycle_time"][ok], s=6, c="0.6",
+                   label=f"swept designs meeting the kinematic constraints ({int(ok.sum())})")
+        if "best" in summary["sweep"]:
+            b = summary["sweep"]["best"]
+            full = problem.full_values([b["values"][n] for n in problem.vary])
+            ax.scatter([full["L1"] + full["L2"]], [b["cycle_time"]], marker="s", c="tab:orange",
+                       label=f"sweep best: {b['cycle_time']:.4f} s")
+    front = [p for p in summary.get("pareto", []) if p.get("cycle_time") is not None]
+    if front:
+        ax.plot([p["length"] for p in front], [p["cycle_time"] for p in front], "-o",
+                c="tab:blue", ms=4, label="IPOPT Pareto front (NLP grid)")
+    bv = base["values"]
+    ax.scatter([bv["L1"] + bv["L2"]], [base["cycle_time"]], marker="^", c="k", s=50,
+               label=f"{base['name']}: {base['cycle_time']:.4f} s")
+    fine = summary["check"]["fine"]["cycle_time"]
+    ax.scatter([opt.values["L1"] + opt.values["L2"]], [fine], marker="*", c="tab:red", s=120,
+               zorder=5, label=f"IPOPT optimum: {fine:.4f} s (verified TOPP)")
+    ax.set_xlabel("L1 + L2 (m)")
+    ax.set_ylabel("mean standard-cycle time (s)")
+    ax.set_title("(a) cycle time against compactness")
+    ax.legend(fontsize=7)
+    styles = ("-", "--", ":", "-.", (0, (1, 1)))
+    for k, (res_o, res_b) in enumerate(zip(checks["optimum"].results, checks["base"].results,
+                                           strict=True)):
+        ls = styles[k % len(styles)]
+        phase.plot(res_o.s, res_o.sd, c="tab:red", ls=ls, label=f"optimum, centre {k + 1}")
+        phase.plot(res_b.s, res_b.sd, c="k", ls=ls, label=f"{base['name']}, centre {k + 1}")
+        s, sd = opt.profiles[k]
+        phase.plot(s, sd, "o", c="tab:red", ms=2.5, mfc="none",
+                   label="NLP gridpoints" if k == 0 else None)
+    phase.set_xlabel("path position s (m)")
+    phase.set_ylabel("path speed ds/dt (m/s)")
+    phase.set_title("(b) time-optimal path speed, A -> B")
+    phase.legend(fontsize=7)
+    plot_torques(checks["optimum"].results[0], torque)
+    torque.set_title("(c) optimum's joint torques at centre 1")
+    fig.savefig(path, dpi=120)
+    return path
+
+
+def write_cycle_outputs(study: dict[str, Any], problem: sy.CycleProblem, out_dir: str | Path,
+                        *, write) -> dict[str, Path]:
+    """Write ``design.toml``, ``summary.json`` and ``cycle.png``; return their paths."""
+    import json
+
+    out_dir = Path(out_dir)
+    paths = {"design": write(out_dir / "design.toml", study["result"].design.to_toml()),
+             "summary": write(out_dir / "summary.json",
+                              json.dumps(_clean(study["summary"]), indent=2, allow_nan=False)
+                              + "\n")}
+    paths["plot"] = plot_cycle_study(study, problem, out_dir / "cycle.png")
+    return paths
+

@@ -33,20 +33,28 @@ def _floats(text: str, what: str) -> tuple[float, ...]:
 
 
 @app.command("synth", help=help_text("""
-    Dimensional synthesis: choose R-r, L1, L2 (and L3) so that the cylinder of tool-tip
-    positions given by --workspace RADIUS HEIGHT ZTOP (m, axis on the robot's axis, alpha = 0)
-    is reachable within the drive range and the ball-joint cone with inverse condition number
-    >= --kmin everywhere, at the smallest L1 + L2 (CasADi/IPOPT).
+    Dimensional synthesis for the cylinder of tool-tip positions given by --workspace RADIUS
+    HEIGHT ZTOP (m, axis on the robot's axis, alpha = 0): every point reachable within the drive
+    range and the ball-joint cone with inverse condition number >= --kmin (CasADi/IPOPT).
 
-    The optimum is rechecked on a 4x denser sampling, compared with a brute-force sweep on Dask
-    (--points values per variable) and with a multi-start (--starts), a Pareto front of L1 + L2
-    against k_min is traced (--pareto), and a workspace map of the written design confirms the
-    cylinder (--confirm-resolution).
+    --problem kinematic (default): choose R-r, L1, L2 (and L3) for the smallest L1 + L2. The
+    optimum is rechecked on a 4x denser sampling, compared with a brute-force sweep on Dask
+    (--points values per variable, default 32) and a multi-start (--starts, default 8), a Pareto
+    front of L1 + L2 against k_min is traced (--pareto k values) and a workspace map confirms
+    the cylinder (--confirm-resolution). Writes DIR/design.toml, DIR/summary.json and
+    DIR/synthesis.png.
 
-    Writes DIR/design.toml (a full design, readable by every command), DIR/summary.json
-    (objective, constraints at the optimum, solver status and times, the sweep's best) and
-    DIR/synthesis.png. Exit codes: 0 optimum found; 2 bad input (unknown variable, bounds,
-    impossible workspace); 4 infeasible problem (no design is written); 5 solver failure.
+    --problem cycle: choose among R-r, L1, L2, L3 and gear (the delta axes' gear ratio; default
+    R-r,L1,L2,gear) for the shortest standard pick-and-place cycle (25/305/25 mm, time-optimal
+    under the drives' torque and speed limits) averaged over two cycle centres in the cylinder,
+    TOPP transcription and design in one NLP (--gridpoints per centre, default 60). The
+    optimum's cycle time is recomputed with the verified TOPP (--check-gridpoints), the
+    kinematic constraints rechecked densely, and a brute-force sweep on Dask (--points, default
+    5) times every design with the verified TOPP; --pareto gives caps on L1 + L2 (m) for a front
+    of cycle time against compactness. Writes DIR/design.toml, DIR/summary.json, DIR/cycle.png.
+
+    Exit codes: 0 optimum found; 2 bad input (unknown variable, bounds, impossible workspace);
+    4 infeasible problem (no design is written); 5 solver failure.
     """))
 def synth(
     out: Annotated[Path, typer.Option("--out", metavar="DIR", help="Output folder (created).")],
@@ -55,22 +63,30 @@ def synth(
         help="Prescribed cylinder: radius, height, z of its top face (m).")] = (0.3, 0.2, -0.70),
     problem: Annotated[str, typer.Option("--problem", help="kinematic or cycle.")] = "kinematic",
     kmin: Annotated[float, typer.Option("--kmin", help="Lowest inverse condition number.")] = 0.3,
-    vary: Annotated[str, typer.Option("--vary", help="Design variables among R-r,L1,L2,L3.")
-                    ] = "R-r,L1,L2",
+    vary: Annotated[str | None, typer.Option(
+        "--vary", help="Design variables among R-r,L1,L2,L3 (and gear for cycle); default "
+        "R-r,L1,L2 (kinematic), R-r,L1,L2,gear (cycle).")] = None,
     design: Annotated[str, typer.Option("--design", metavar="NAME|PATH",
                                         help="Base design (fixed values, start).")] = "wu2017",
     scheduler: Annotated[str | None, typer.Option(
         "--scheduler", metavar="ADDR", help="Dask scheduler address (default: a local cluster).")
     ] = None,
-    points: Annotated[int, typer.Option("--points", help="Sweep values per variable (0: no sweep).")
-                      ] = 32,
-    starts: Annotated[int, typer.Option("--starts", help="Multi-start runs (0: none).")] = 8,
-    pareto: Annotated[str, typer.Option("--pareto", help="k_min values of the Pareto front, "
-                                        "comma-separated (empty: none).")
-                      ] = "0.15,0.2,0.25,0.3,0.35,0.4,0.5",
+    points: Annotated[int | None, typer.Option(
+        "--points", help="Sweep values per variable (0: no sweep); default 32 (kinematic), "
+        "5 (cycle).")] = None,
+    starts: Annotated[int | None, typer.Option(
+        "--starts", help="Multi-start runs (0: none); default 8 (kinematic), 0 (cycle).")] = None,
+    pareto: Annotated[str | None, typer.Option(
+        "--pareto", help="Comma-separated: k_min values (kinematic, default "
+        "0.15,0.2,0.25,0.3,0.35,0.4,0.5) or L1 + L2 caps in m (cycle, default none); empty: "
+        "none.")] = None,
     confirm_resolution: Annotated[float, typer.Option(
-        "--confirm-resolution", help="Grid spacing (m) of the confirming workspace map (0: skip).")
-    ] = 0.02,
+        "--confirm-resolution", help="Kinematic: grid spacing (m) of the confirming workspace "
+        "map (0: skip).")] = 0.02,
+    gridpoints: Annotated[int, typer.Option(
+        "--gridpoints", help="Cycle: NLP gridpoints per centre.")] = 60,
+    check_gridpoints: Annotated[int, typer.Option(
+        "--check-gridpoints", help="Cycle: gridpoints of the verified TOPP recheck.")] = 1000,
     as_json: JsonOption = False,
 ) -> None:
     from hybrid5.studies import synthesis as study
@@ -78,44 +94,83 @@ def synth(
     with exit_on_error("synth"):
         if problem not in PROBLEMS:
             raise CliError(f"--problem = {problem!r}: expected one of {list(PROBLEMS)}")
-        if problem == "cycle":
-            raise CliError("--problem cycle: the co-design problem (TOPP and design in one NLP) "
-                           "is not implemented yet; see docs/synthesis.md")
-        config = study.StudyConfig(design=design, workspace=tuple(workspace), k_min=kmin,
-                                   vary=tuple(v.strip() for v in vary.split(",") if v.strip()),
-                                   points=points, starts=starts,
-                                   pareto=_floats(pareto, "--pareto"),
-                                   confirm_resolution=confirm_resolution)
+        cycle = problem == "cycle"
+        names = vary if vary is not None else ("R-r,L1,L2,gear" if cycle else "R-r,L1,L2")
+        names = tuple(v.strip() for v in names.split(",") if v.strip())
+        if cycle:
+            config = study.CycleStudyConfig(
+                design=design, workspace=tuple(workspace), k_min=kmin, vary=names,
+                points=5 if points is None else points, starts=0 if starts is None else starts,
+                pareto=_floats(pareto or "", "--pareto"), n_gridpoints=gridpoints,
+                check_gridpoints=check_gridpoints)
+        else:
+            config = study.StudyConfig(
+                design=design, workspace=tuple(workspace), k_min=kmin, vary=names,
+                points=32 if points is None else points, starts=8 if starts is None else starts,
+                pareto=_floats("0.15,0.2,0.25,0.3,0.35,0.4,0.5" if pareto is None else pareto,
+                               "--pareto"),
+                confirm_resolution=confirm_resolution)
         pb = config.problem()  # validates everything before any work
         out.mkdir(parents=True, exist_ok=True)
         try:
-            result = study.run_study(config, out, scheduler=scheduler)
+            if cycle:
+                result = study.run_cycle_study(config, out, scheduler=scheduler)
+            else:
+                result = study.run_study(config, out, scheduler=scheduler)
         except InfeasibleError as err:
             raise CliError(f"infeasible: {err}", EXIT_INFEASIBLE) from None
         except SolverError as err:
             raise CliError(f"solver failure ({err.status.value}): {err}", EXIT_SOLVER) from None
-        paths = study.write_outputs(result, pb, out, write=write_atomic)
-        summary = result["summary"]
+        writer = study.write_cycle_outputs if cycle else study.write_outputs
+        paths = writer(result, pb, out, write=write_atomic)
         if as_json:
             typer.echo(json_text(json.loads(paths["summary"].read_text())))
             return
-        opt = summary["optimum"]
-        values = ", ".join(f"{k} = {opt['values'][k]:.6f} m" for k in pb.vary)
-        typer.echo(f"optimum ({opt['status']}): L1 + L2 = {opt['objective']:.6f} m "
-                   f"({summary['base_design']['name']}: {summary['base_design']['objective']:.6f} m)")
-        typer.echo(f"  {values}")
-        typer.echo(f"  smallest inverse condition {opt['min_condition']:.6f} (k_min = {kmin}); "
-                   f"binding: {', '.join(opt['active']) or 'none'}")
-        rc = summary["recheck"]
-        typer.echo(f"  dense recheck ({rc['n_points']} points): "
-                   f"{'passed' if rc['passed'] else 'FAILED: ' + rc['worst']}")
-        if "sweep" in summary and "best" in summary["sweep"]:
-            sw = summary["sweep"]
-            typer.echo(f"  sweep best of {sw['n_designs']} designs: {sw['best']['objective']:.6f} m; "
-                       f"IPOPT {summary['ipopt_seconds']:.3g} s vs sweep {sw['cpu_seconds']:.3g} "
-                       f"CPU s ({sw['speedup_cpu']:.1f}x)")
-        if "workspace_confirmation" in summary:
-            wc = summary["workspace_confirmation"]
-            typer.echo(f"  workspace map confirms the cylinder: {wc['confirmed']} "
-                       f"({wc['n_nodes_inside']} nodes)")
+        (_print_cycle if cycle else _print_kinematic)(result["summary"], pb, kmin)
         typer.echo(f"wrote {', '.join(str(p) for p in paths.values())}")
+
+
+def _print_kinematic(summary, pb, kmin) -> None:
+    opt = summary["optimum"]
+    values = ", ".join(f"{k} = {opt['values'][k]:.6f} m" for k in pb.vary)
+    typer.echo(f"optimum ({opt['status']}): L1 + L2 = {opt['objective']:.6f} m "
+               f"({summary['base_design']['name']}: {summary['base_design']['objective']:.6f} m)")
+    typer.echo(f"  {values}")
+    typer.echo(f"  smallest inverse condition {opt['min_condition']:.6f} (k_min = {kmin}); "
+               f"binding: {', '.join(opt['active']) or 'none'}")
+    rc = summary["recheck"]
+    typer.echo(f"  dense recheck ({rc['n_points']} points): "
+               f"{'passed' if rc['passed'] else 'FAILED: ' + rc['worst']}")
+    if "sweep" in summary and "best" in summary["sweep"]:
+        sw = summary["sweep"]
+        typer.echo(f"  sweep best of {sw['n_designs']} designs: {sw['best']['objective']:.6f} m; "
+                   f"IPOPT {summary['ipopt_seconds']:.3g} s vs sweep {sw['cpu_seconds']:.3g} "
+                   f"CPU s ({sw['speedup_cpu']:.1f}x)")
+    if "workspace_confirmation" in summary:
+        wc = summary["workspace_confirmation"]
+        typer.echo(f"  workspace map confirms the cylinder: {wc['confirmed']} "
+                   f"({wc['n_nodes_inside']} nodes)")
+
+
+def _print_cycle(summary, pb, kmin) -> None:
+    opt, base, check = summary["optimum"], summary["base_design"], summary["check"]
+    values = ", ".join(f"{k} = {opt['values'][k]:.6g}" + ("" if k == "gear" else " m")
+                       for k in pb.vary)
+    typer.echo(f"optimum ({opt['status']}): cycle time {check['fine']['cycle_time']:.6f} s "
+               f"(verified TOPP, {base['name']}: {base['cycle_time']:.6f} s, "
+               f"{100 * summary['gain_over_base']:.1f} % faster); NLP {opt['cycle_time']:.6f} s "
+               f"({100 * check['nlp_vs_fine']:+.2f} % against the fine grid)")
+    typer.echo(f"  {values}")
+    limits = ", ".join(f"{k} ({n} intervals)" for k, n in opt["binding"].items())
+    typer.echo(f"  binding limits: {limits or 'none'}")
+    typer.echo(f"  binding constraints: {', '.join(opt['active']) or 'none'}; smallest inverse "
+               f"condition {opt['min_condition']:.6f} (k_min = {kmin})")
+    rc = summary["recheck"]
+    typer.echo(f"  dense recheck ({rc['n_points']} points): "
+               f"{'passed' if rc['passed'] else 'FAILED: ' + rc['worst']}")
+    if "sweep" in summary and "best" in summary["sweep"]:
+        sw = summary["sweep"]
+        typer.echo(f"  sweep best of {sw['n_designs']} designs: {sw['best']['cycle_time']:.6f} s; "
+                   f"optimum timed alike {sw['ipopt_evaluated_like_sweep']:.6f} s; IPOPT "
+                   f"{summary['ipopt_seconds']:.3g} s vs sweep {sw['cpu_seconds']:.3g} CPU s "
+                   f"({sw['speedup_cpu']:.1f}x)")
