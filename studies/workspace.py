@@ -680,14 +680,20 @@ class WorkspaceSummary:
         return out
 
 
-def region_mask(ds, k_min: float = DEFAULT_K_MIN, a_req: float = DEFAULT_A_REQ) -> np.ndarray:
-    """Nodes (x, y, z) that are reachable with ``inverse_condition >= k_min`` and ``a_max >= a_req``."""
+def region_mask_thresholds(k_min: float, a_req: float) -> tuple[float, float]:
+    """Validate the region thresholds: ``0 <= k_min <= 1``, ``a_req >= 0`` (m/s²), finite."""
     k = _finite(k_min, "k_min")
     a = _finite(a_req, "a_req")
     if not 0 <= k <= 1:
         raise InvalidInputError(f"k_min = {k_min!r}: must lie in [0, 1]")
     if a < 0:
         raise InvalidInputError(f"a_req = {a_req!r} m/s^2: must be >= 0")
+    return k, a
+
+
+def region_mask(ds, k_min: float = DEFAULT_K_MIN, a_req: float = DEFAULT_A_REQ) -> np.ndarray:
+    """Nodes (x, y, z) that are reachable with ``inverse_condition >= k_min`` and ``a_max >= a_req``."""
+    k, a = region_mask_thresholds(k_min, a_req)
     with np.errstate(invalid="ignore"):
         return (ds["reachable"].values.astype(bool)
                 & (ds["inverse_condition"].values >= k)
@@ -827,3 +833,23 @@ def summarize(ds, k_min: float = DEFAULT_K_MIN, a_req: float = DEFAULT_A_REQ) ->
         region_volume=float(mask.sum()) * cell, gci=gci,
         cylinder=largest_cylinder(mask, axes) if mask.any() else None,
         box=largest_box(mask, axes) if mask.any() else None)
+
+
+def describe(summary: WorkspaceSummary) -> str:
+    """The summary as a few lines of text (SI units)."""
+    lines = [f"reachable volume {summary.reachable_volume:.6g} m^3 (statically held: "
+             f"{summary.static_volume:.6g} m^3), GCI {summary.gci:.4f}",
+             f"region 1/kappa >= {summary.k_min:g} and a_max >= {summary.a_req:.6g} m/s^2: "
+             f"{summary.region_volume:.6g} m^3"]
+    cyl, box = summary.cylinder, summary.box
+    if cyl is None:
+        lines.append("no node meets the thresholds: no cylinder, no box")
+    else:
+        lines.append(f"largest cylinder: radius {cyl.radius:.4f} m, height {cyl.height:.4f} m, "
+                     f"axis at x = {cyl.centre[0]:.4f}, y = {cyl.centre[1]:.4f} m, z "
+                     f"{cyl.z_min:.4f} .. {cyl.z_max:.4f} m, volume {cyl.volume:.6g} m^3")
+        lines.append("largest box: " + ", ".join(
+            f"{a} {lo:.4f} .. {hi:.4f} m" for a, lo, hi in zip(AXIS_NAMES, box.lower, box.upper,
+                                                                strict=True))
+            + f", volume {box.volume:.6g} m^3")
+    return "\n".join(lines)
