@@ -1197,5 +1197,5 @@ def plot_torques(result: MinTimeResult, ax=None, *, rate: float = 5000.0):
         ax.axhline(v, color="tab:red", ls="--", lw=0.8)
     ax.set_xlabel("time t (ms)")
     ax.set_ylabel("joint torque / peak torque (-)")
-    ax.legend(ncol=5, fontsize="small")
+    ax.legend(ncol=5, fontsize="small", loc="lower center", bbox_to_anchor=(0.5, 1.0))
     return ax

@@ -216,3 +216,34 @@ def test_mesh_convergence_and_speed(planner):
     assert r200.success
     assert abs(r200.duration / r100.duration - 1.0) <= 0.005
     assert r200.verification.passed
+
+
+def test_cli_writes_the_trajectory(tmp_path):
+    from typer.testing import CliRunner
+
+    import hybrid5.studies.cli.mintime  # noqa: F401  (registers the command)
+    from hybrid5.studies.cli import app
+
+    out = tmp_path / "traj.csv"
+    args = ["mintime", "--from", "-152.5", "0", "-850", "0", "0", "--to", "152.5", "0", "-850",
+            "0", "90", "--mm", "--deg", "--floor", "-850", "--standard-obstacle",
+            "--intervals", "20", "--out", str(out), "--plots", str(tmp_path)]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 0, res.output
+    assert "gain" in res.output
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert data.shape[1] == 21
+    assert np.allclose(data[0, 1:6], Robot(Design.load("wu2017")).ik(A))
+    assert (tmp_path / "mintime_path.png").stat().st_size > 0
+    assert (tmp_path / "traj.json").exists()
+    inside = ["mintime", "--from", "-152.5", "0", "-850", "0", "0", "--to", "0", "0", "-840",
+              "0", "0", "--mm", "--deg", "--standard-obstacle", "--out", str(tmp_path / "x.csv")]
+    res = CliRunner().invoke(app, inside)
+    assert res.exit_code == 2
+    assert "inside keep-out" in res.output
+    assert not (tmp_path / "x.csv").exists()
+    bad_box = ["mintime", "--from", "-0.1525", "0", "-0.85", "0", "0", "--to", "0.1525", "0",
+               "-0.85", "0", "0", "--keep-out", "1,2,3", "--out", str(tmp_path / "y.csv")]
+    res = CliRunner().invoke(app, bad_box)
+    assert res.exit_code == 2
+    assert "expected 6" in res.output

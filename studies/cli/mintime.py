@@ -1,0 +1,191 @@
+"""``hybrid5 mintime``: minimum-time motion between two tool poses, path free.
+
+The solve is :meth:`hybrid5.optim.mintime.MinTimePlanner.solve` under the design's joint torque
+and speed limits (plus optional tool limits), with an optional floor and keep-out boxes for the
+tool tip; this module only parses, converts units and writes files.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+
+from hybrid5.kinematics.dynamics import Dynamics
+from hybrid5.optim.mintime import (
+    DEFAULT_INTERVALS,
+    Box,
+    MinTimePlanner,
+    plot_tool_path,
+    plot_torques,
+    standard_obstacle,
+    track_in_mujoco,
+)
+from hybrid5.optim.status import InaccurateSolutionWarning, InfeasibleError, SolverError
+from hybrid5.optim.topp import Limits
+
+from . import app
+from ._common import (
+    EXIT_OK,
+    CliError,
+    DegOption,
+    DesignOption,
+    MmOption,
+    Units,
+    csv_text,
+    exit_on_error,
+    format_number,
+    help_text,
+    json_text,
+    load_robot,
+    parse_number,
+    write_atomic,
+)
+from .topp import EXIT_INFEASIBLE, EXIT_SOLVER
+
+MINTIME_EXIT_HELP = (
+    "Exit codes: 0 success; 2 bad input (unreachable or non-finite poses, a pose inside a box or "
+    "below the floor; nothing is written); 4 no motion satisfies the constraints; 5 solver "
+    "failure (not converged)."
+)
+
+Pose = tuple[float, float, float, float, float]
+BOX_LABELS = ("x_min", "y_min", "z_min", "x_max", "y_max", "z_max")
+POSE_KINDS = ["length"] * 3 + ["angle"] * 2
+
+
+def _mintime(
+    start: Annotated[Pose, typer.Option(
+        "--from", metavar="X Y Z A B", help="Start pose: tip x y z (m, or mm with --mm), swing "
+        "alpha and roll beta (rad, or deg with --deg).")],
+    goal: Annotated[Pose, typer.Option("--to", metavar="X Y Z A B", help="Goal pose, as --from.")],
+    out: Annotated[Path, typer.Option("--out", help="Trajectory CSV to write (SI units).")],
+    floor: Annotated[float | None, typer.Option(
+        "--floor", metavar="ZMIN", help="Lowest tool-tip z (m, or mm with --mm).")] = None,
+    keep_out: Annotated[list[str] | None, typer.Option(
+        "--keep-out", metavar="XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX",
+        help="A box the tool tip must stay out of, six comma-separated corners (m, or mm with "
+        "--mm); repeat for more.")]
+    = None,
+    obstacle: Annotated[bool, typer.Option(
+        "--standard-obstacle", help="Add the 25 mm obstacle of the standard cycle (x within "
+        "+-140 mm of the cycle centre, 25 mm above it).")] = False,
+    clearance: Annotated[float, typer.Option(
+        "--clearance", help="Minimum distance from every box (m, or mm with --mm).")] = 0.0,
+    intervals: Annotated[int, typer.Option(
+        "--intervals", help="Mesh intervals of the transcription.")] = DEFAULT_INTERVALS,
+    design: DesignOption = "wu2017",
+    rate: Annotated[float, typer.Option("--rate", help="Sample rate of the CSV (Hz).")] = 1000.0,
+    tool_speed: Annotated[float | None, typer.Option(
+        "--tool-speed", help="Tool-tip speed limit (m/s).")] = None,
+    tool_acceleration: Annotated[float | None, typer.Option(
+        "--tool-acceleration", help="Tool-tip acceleration limit (m/s^2).")] = None,
+    summary: Annotated[Path | None, typer.Option(
+        "--summary", help="JSON summary to write; default next to --out with suffix .json.")]
+    = None,
+    plots: Annotated[Path | None, typer.Option(
+        "--plots", help="Folder for mintime_path.png (side view) and mintime_torques.png.")]
+    = None,
+    mujoco: Annotated[bool, typer.Option(
+        "--mujoco", help="Also run the trajectory in MuJoCo on its own torques and report the "
+        "tracking error.")] = False,
+    mm: MmOption = False,
+    deg: DegOption = False,
+) -> None:
+    with exit_on_error("mintime"):
+        code = run_mintime(start=start, goal=goal, out=out, floor=floor, keep_out=keep_out or [],
+                           obstacle=obstacle, clearance=clearance, intervals=intervals,
+                           design=design, rate=rate, tool_speed=tool_speed,
+                           tool_acceleration=tool_acceleration, summary=summary, plots=plots,
+                           mujoco=mujoco, units=Units(mm=mm, deg=deg))
+    raise typer.Exit(code)
+
+
+_mintime.__doc__ = help_text(f"""
+    Minimum-time rest-to-rest motion from --from to --to with the path free (direct
+    transcription, IPOPT), under the design's joint torque and speed limits, with an optional
+    floor and keep-out boxes for the tool tip. Starts from the time-optimal motion along the
+    straight line (or a gate path over the boxes) and reports the gain over it.
+
+    Writes the trajectory CSV (columns t, q1..q5, qd1..qd5, qdd1..qdd5, tau1..tau5 in s, rad,
+    rad/s, rad/s^2, N*m) at --rate Hz and a JSON summary (duration, warm start and gain, the
+    check between nodes, timings). --mm and --deg apply to the poses, --floor, --keep-out and
+    --clearance; the outputs are SI.
+
+    {MINTIME_EXIT_HELP}
+""")
+app.command("mintime", help=_mintime.__doc__)(_mintime)
+
+
+def _box_values(text: str, k: int) -> np.ndarray:
+    """The six corners of ``--keep-out`` number ``k`` (display units)."""
+    fields = [f for f in text.replace(",", " ").split() if f]
+    if len(fields) != 6:
+        raise CliError(f"--keep-out {text!r} (box {k}): expected 6 comma-separated values "
+                       f"{','.join(BOX_LABELS)}, got {len(fields)}")
+    return np.array([parse_number(f, f"--keep-out box {k} {name}")
+                     for f, name in zip(fields, BOX_LABELS, strict=True)])
+
+
+def run_mintime(*, start, goal, out: Path, floor, keep_out, obstacle: bool, clearance: float,
+                intervals: int, design: str, rate: float, tool_speed, tool_acceleration,
+                summary: Path | None, plots: Path | None, mujoco: bool, units: Units) -> int:
+    """The command's work; returns the exit code (errors raise :class:`CliError`)."""
+    robot = load_robot(design)
+    length = units.scale("length")
+    a = units.to_si(np.asarray(start, dtype=float), POSE_KINDS)
+    b = units.to_si(np.asarray(goal, dtype=float), POSE_KINDS)
+    boxes = [Box.from_bounds(_box_values(text, k) / length, f"box {k}")
+             for k, text in enumerate(keep_out)]
+    if obstacle:
+        boxes.append(standard_obstacle())
+    if plots is not None and not plots.is_dir():
+        raise CliError(f"--plots: folder {str(plots)!r} does not exist")
+    planner = MinTimePlanner(robot, Dynamics(robot))
+    try:
+        limits = Limits.from_design(robot.design, tool_speed=tool_speed,
+                                    tool_acceleration=tool_acceleration)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", InaccurateSolutionWarning)
+            result = planner.solve(a, b, limits=limits,
+                                   floor=None if floor is None else floor / length,
+                                   keep_out=boxes, clearance=clearance / length,
+                                   n_intervals=intervals)
+    except InfeasibleError as err:
+        raise CliError(str(err), EXIT_INFEASIBLE) from None
+    except SolverError as err:
+        raise CliError(str(err), EXIT_SOLVER) from None
+    for w in caught:
+        typer.echo(f"hybrid5 mintime: warning: {w.message}", err=True)
+    if mujoco:
+        track_in_mujoco(result)
+    samples = result.sample(rate)
+    header = ["t"] + [f"{k}{j}" for k in ("q", "qd", "qdd", "tau") for j in range(1, 6)]
+    data = np.column_stack([samples.t, samples.q, samples.qd, samples.qdd, samples.tau])
+    summary_path = out.with_suffix(".json") if summary is None else summary
+    info = result.summary()
+    info.update({"design": robot.design.name, "rate_hz": rate, "samples": int(data.shape[0]),
+                 "csv": str(out)})
+    write_atomic(out, csv_text(header, [[format_number(v) for v in row] for row in data]))
+    write_atomic(summary_path, json_text(info))
+    written = [str(out), str(summary_path)]
+    if plots is not None:
+        for name, plot in (("mintime_path.png", plot_tool_path), ("mintime_torques.png",
+                                                                   plot_torques)):
+            ax = plot(result)
+            ax.figure.savefig(plots / name, dpi=120)
+            written.append(str(plots / name))
+    ver = result.verification
+    line = (f"duration {result.duration:.6f} s ({result.status.value}, {intervals} intervals, "
+            f"{result.stats.iterations} IPOPT iterations); warm start {result.warm_duration:.6f} "
+            f"s, gain {100 * result.gain:.2f} %; check between nodes: max "
+            f"{100 * ver.max_violation:+.3f} % of a limit")
+    if ver.clearances:
+        line += f", penetration {1e3 * ver.max_penetration:.3f} mm"
+    if result.tracking is not None:
+        line += f"; MuJoCo tip error {1e3 * result.tracking.max_tip_error:.3f} mm"
+    typer.echo(f"{line}; wrote {', '.join(written)}")
+    return EXIT_OK
