@@ -5,6 +5,13 @@ Prints the IPOPT time (NLP build + solve), the sweep's CPU and wall time, both o
 ratios. The machine's 2 cores are shared, so the numbers are noisy.
 
     python benchmarks/synthesis.py [POINTS]   # sweep values per variable, default 32
+    python benchmarks/synthesis.py cycle [POINTS]   # the cycle problem, default 6
+
+The cycle benchmark varies R-r, L1, L2 and the delta gear ratio within ``CYCLE_BOUNDS`` (the
+region around wu2017 and the optimum, so that a coarse grid holds feasible designs), solves the
+cycle NLP with IPOPT from wu2017, then times every design of a POINTS^4 grid with the verified
+TOPP on Dask, and prints the optimum, the sweep's best, the verified recomputation and the
+binding limits.
 """
 
 from __future__ import annotations
@@ -36,5 +43,36 @@ def main(points: int = 32) -> None:
           f"{sweep['wall_seconds'] / ipopt:.1f}x (wall)")
 
 
+#: Design space of the cycle benchmark (m, and - for the gear ratio).
+CYCLE_BOUNDS = {"R-r": (0.05, 0.30), "L1": (0.20, 0.50), "L2": (0.50, 0.90), "gear": (10.0, 80.0)}
+
+
+def cycle(points: int = 6) -> None:
+    import json
+
+    from hybrid5.studies.synthesis import _clean
+
+    config = study.CycleStudyConfig(bounds=CYCLE_BOUNDS, points=points)
+    with tempfile.TemporaryDirectory() as tmp:
+        result = study.run_cycle_study(config, Path(tmp), n_workers=2)
+    s = _clean(result["summary"])
+    opt, check, sw = s["optimum"], s["check"], s["sweep"]
+    print(f"IPOPT: {opt['cycle_time']:.6f} s (NLP, {s['first_solve']['iterations']} iterations, "
+          f"{s['ipopt_seconds']:.2f} s) at {json.dumps(opt['values'])}")
+    print(f"  verified TOPP: same grid {check['same_grid']['cycle_time']:.6f} s "
+          f"({100 * check['nlp_vs_same_grid']:+.3f} %), fine grid {check['fine']['cycle_time']:.6f} s"
+          f" ({100 * check['nlp_vs_fine']:+.3f} %), verified {check['fine']['verified']}")
+    print(f"  binding: {opt['binding']}; {opt['active']}")
+    print(f"  {s['base_design']['name']}: {s['base_design']['cycle_time']:.6f} s; optimum "
+          f"{100 * s['gain_over_base']:.1f} % faster; dense recheck passed {s['recheck']['passed']}")
+    print(f"sweep: {sw['n_designs']} designs, {sw['n_feasible']} feasible, best "
+          f"{sw.get('best', {}).get('cycle_time')} s; optimum timed alike "
+          f"{sw.get('ipopt_evaluated_like_sweep')} s; {sw['cpu_seconds']:.1f} CPU s, "
+          f"{sw['wall_seconds']:.1f} s wall: IPOPT {sw.get('speedup_cpu', 0):.1f}x faster (CPU)")
+
+
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 32)
+    if len(sys.argv) > 1 and sys.argv[1] == "cycle":
+        cycle(int(sys.argv[2]) if len(sys.argv) > 2 else 6)
+    else:
+        main(int(sys.argv[1]) if len(sys.argv) > 1 else 32)

@@ -12,7 +12,7 @@ import pytest
 from hybrid5.kinematics import Design, Robot
 from hybrid5.kinematics.errors import InvalidInputError
 from hybrid5.optim import synthesis as sy
-from hybrid5.optim.status import InfeasibleError, Status
+from hybrid5.optim.status import InaccurateSolutionWarning, InfeasibleError, Status
 
 WU = Design.load("wu2017")
 CYLINDER = sy.Cylinder(0.3, 0.2, -0.70)
@@ -271,3 +271,146 @@ def test_initial_guess_at_a_start_violating_limits(problem):
     ok = np.isfinite(joints).all(axis=1)
     sv = robot.singular_values(joints[ok]) / 0.3
     np.testing.assert_allclose(w0[3:][ok], 1.2 * sv[:, 0] ** 2, rtol=1e-12)
+
+
+# --- the cycle (co-design) problem --------------------------------------------------------------
+
+SMALL_CENTRE = ((0.0, 0.0, -0.8125),)
+
+
+def test_design_path_coefficients_equal_the_dynamics_of_the_written_design():
+    """Symbolic design values give the same A, B, C and limits as Dynamics of the design with
+    those values written in (another geometry and gear ratio than the base's)."""
+    from hybrid5.kinematics.dynamics import Dynamics, design_path_coefficients
+
+    values = {"R-r": 0.12, "L1": 0.3, "L2": 0.65, "L3": 0.2, "gear": 31.0}
+    other = sy.design_with(WU, values)
+    robot = Robot(other)
+    q = robot.ik(np.array([[0.05, 0.1, -0.8, 0.2, 0.3], [0.0, 0.0, -0.85, 0.0, 0.0]]))
+    rng = np.random.default_rng(3)
+    dq, ddq = rng.normal(size=q.shape), rng.normal(size=q.shape)
+    ref = Dynamics(robot, jit=False).path_coefficients(q, dq, ddq)
+    x = np.tile([[values[n] for n in sy.VARIABLES]], (2, 1)).T
+    out = [np.asarray(v).T for v in design_path_coefficients(WU).map(2)(q.T, dq.T, ddq.T, x)]
+    for got, want in zip(out[:3], (ref.A, ref.B, ref.C), strict=True):
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-13)
+    np.testing.assert_allclose(out[3][0], other.drives.peak_torque, rtol=1e-15)
+    np.testing.assert_allclose(out[4][0], other.drives.max_speed, rtol=1e-15)
+
+
+def test_cycle_rows_are_the_verified_topp_rows():
+    """The NLP's symbolic joint path (IK on symbolic geometry, q', q'' by jtimes) and torque
+    rows equal JointPath + Dynamics.path_coefficients of the written design, both sides of the
+    breakpoints included."""
+    from hybrid5.kinematics.dynamics import Dynamics
+    from hybrid5.optim.paths import JointPath, standard_cycle
+
+    values = {"R-r": 0.15, "L1": 0.3, "L2": 0.7, "L3": 0.16, "gear": 40.0}
+    other = sy.design_with(WU, values)
+    robot = Robot(other)
+    path = standard_cycle(SMALL_CENTRE[0])
+    jp = JointPath(robot, path)
+    s = np.union1d(np.linspace(0.0, path.length, 23), path.breakpoints)
+    rng = np.random.default_rng(5)
+    sd, acc = rng.uniform(0.1, 2.5, s.size), rng.uniform(-30.0, 30.0, s.size)
+    rows = sy._cycle_row_function(WU).map(s.size)
+    dvec = np.tile([[values[n] for n in sy.VARIABLES]], (s.size, 1)).T
+    for side in ("left", "right"):
+        q, dq, ddq = jp.evaluate(s, side=side)
+        c = Dynamics(robot, jit=False).path_coefficients(q, dq, ddq)
+        want = np.hstack([(c.A * acc[:, None] + c.B * sd[:, None] ** 2 + c.C)
+                          / other.drives.peak_torque, sd[:, None] * dq / other.drives.max_speed])
+        X = [path(s, k, side=side).T for k in (0, 1, 2)]
+        got = np.asarray(rows(*X, dvec, sd, acc)).T
+        np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
+
+
+def test_cycle_problem_bad_input():
+    with pytest.raises(InvalidInputError, match=r"centres\[0\] = \(0.2, 0.0, -0.8\): the standard "
+                       r"cycle there leaves the prescribed cylinder: its ends reach 0.3525 m"):
+        sy.CycleProblem(WU, CYLINDER, centres=[(0.2, 0.0, -0.8)])
+    with pytest.raises(InvalidInputError, match=r"its top z = -0\.685 m"):
+        sy.CycleProblem(WU, CYLINDER, centres=[(0.0, 0.0, -0.71)])
+    with pytest.raises(InvalidInputError, match=r"n_gridpoints = 5: expected an integer in \[10, 400\]"):
+        sy.CycleProblem(WU, CYLINDER, n_gridpoints=5)
+    with pytest.raises(InvalidInputError, match=r"needs radius >= 0\.1525 m"):
+        sy.CycleProblem(WU, sy.Cylinder(0.1, 0.2, -0.7))
+    with pytest.raises(InvalidInputError, match=r"unknown design variable\(s\) \['N'\]"):
+        sy.CycleProblem(WU, CYLINDER, vary="L1,N")
+    with pytest.raises(InvalidInputError, match=r"max_length = -1\.0 m"):
+        sy.CycleProblem(WU, CYLINDER, max_length=-1.0)
+    centres = sy.default_centres(CYLINDER)
+    assert centres[0] == pytest.approx((0.0, 0.0, -0.8125))
+    assert np.hypot(0.1525, centres[1][1]) == pytest.approx(0.3)
+    assert centres[1][2] == pytest.approx(-0.9)
+
+
+@pytest.fixture(scope="module")
+def small_cycle():
+    pb = sy.CycleProblem(WU, CYLINDER, k_min=0.3, vary="L1,gear", centres=SMALL_CENTRE,
+                         n_gridpoints=30)
+    return pb, sy.solve_cycle(pb)
+
+
+def test_cycle_optimum_is_the_discrete_optimum_and_agrees_with_the_verified_topp(small_cycle):
+    from hybrid5.kinematics.dynamics import Dynamics
+    from hybrid5.optim.paths import JointPath, standard_cycle
+    from hybrid5.optim.topp import Limits, path_constraints
+
+    pb, res = small_cycle
+    assert res.status is Status.OPTIMAL
+    assert res.cycle_time < res.start_cycle_time  # better than wu2017 on the same grid
+    design = res.design
+    robot = Robot(design)
+    jp = JointPath(robot, standard_cycle(SMALL_CENTRE[0]))
+    s, sd = res.profiles[0]
+    # the NLP's profile meets the verified TOPP's own constraint rows on the same grid ...
+    cons = path_constraints(jp, s, Limits.from_design(design), Dynamics(robot, jit=False))
+    x = sd**2
+    u = np.diff(x) / (2 * np.diff(s))
+    assert cons.row_values(np.append(u, u[-1]), x)[:-1].max() <= 1.0 + 1e-7
+    assert np.max(x / cons.xmax) <= 1.0 + 1e-7
+    # ... and is at least as fast as TOPP-RA there (the NLP is the transcription's optimum)
+    with pytest.warns(InaccurateSolutionWarning):  # unrefined on purpose: the coarse grid itself
+        same = sy.cycle_check(design, SMALL_CENTRE, gridpoints=[s], refine=False)
+    assert res.cycle_time <= same.cycle_time * (1 + 1e-7)
+    # the verified, refined TOPP on a fine grid is faster: the interpolation scheme imposes
+    # every row at both ends of an interval, conservative by O(spacing) (30 gridpoints here;
+    # see test_cycle_nlp_agrees_with_the_fine_topp for the 1 % agreement)
+    fine = sy.cycle_check(design, SMALL_CENTRE, n_gridpoints=500)
+    assert fine.verified
+    assert fine.cycle_time < res.cycle_time
+    assert "joint speed beta" in res.binding
+    assert sy.recheck(pb, design).passed
+
+
+def test_no_gear_ratio_near_the_cycle_optimum_is_faster(small_cycle):
+    """Brute force over the gear ratio around the optimum (L1 at the optimum), every design
+    timed with TOPP-RA on the NLP's grid: none beats the NLP's time."""
+    _, res = small_cycle
+    s = res.profiles[0][0]
+    times = []
+    for gear in res.values["gear"] * np.linspace(0.9, 1.1, 9):
+        design = sy.design_with(WU, {"L1": res.values["L1"], "gear": float(gear)})
+        with pytest.warns(InaccurateSolutionWarning):
+            times.append(sy.cycle_check(design, SMALL_CENTRE, gridpoints=[s],
+                                        refine=False).cycle_time)
+    assert res.cycle_time <= min(times) * (1 + 1e-7)
+
+
+def test_infeasible_cycle_problem_is_reported_as_infeasible():
+    pb = sy.CycleProblem(WU, sy.Cylinder(2.5, 0.2, -0.7), k_min=0.3, vary="L1,L2,gear",
+                         bounds={"L1": (0.1, 0.6), "L2": (0.2, 1.0)}, n_gridpoints=10)
+    with pytest.raises(InfeasibleError, match="none even assembles"):
+        sy.solve_cycle(pb)
+
+
+@pytest.mark.slow
+def test_cycle_nlp_agrees_with_the_fine_topp():
+    """At 100 gridpoints the NLP's cycle time is within 1 % of the verified TOPP's on 1000."""
+    pb = sy.CycleProblem(WU, CYLINDER, k_min=0.3, vary="L1,gear", centres=SMALL_CENTRE,
+                         n_gridpoints=100)
+    res = sy.solve_cycle(pb)
+    fine = sy.cycle_check(res.design, SMALL_CENTRE)
+    assert fine.verified
+    assert 0.0 < (res.cycle_time - fine.cycle_time) / fine.cycle_time < 0.01
