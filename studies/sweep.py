@@ -173,7 +173,7 @@ def prepare_workdir(workdir: str | Path, stamp: str, n_chunks: int) -> list[int]
 
 @contextlib.contextmanager
 def dask_client(scheduler: str | None = None, *, n_workers: int | None = None,
-                processes: bool = True, connect_timeout: float = CONNECT_TIMEOUT
+                processes: bool = True, connect_timeout: float | None = None
                 ) -> Iterator[Any]:
     """A :class:`distributed.Client`: on a new LocalCluster, or connected to ``scheduler``.
 
@@ -185,8 +185,8 @@ def dask_client(scheduler: str | None = None, *, n_workers: int | None = None,
         Workers of the LocalCluster (one thread each); default ``min(2, cpu count)``.
     processes : bool
         LocalCluster workers as processes (default) or as threads of this process.
-    connect_timeout : float
-        Seconds to wait for ``scheduler`` to answer.
+    connect_timeout : float, optional
+        Seconds to wait for ``scheduler`` to answer (default :data:`CONNECT_TIMEOUT`).
 
     Raises
     ------
@@ -199,6 +199,7 @@ def dask_client(scheduler: str | None = None, *, n_workers: int | None = None,
 
     if scheduler is not None:
         address = check_scheduler_address(scheduler)
+        connect_timeout = CONNECT_TIMEOUT if connect_timeout is None else connect_timeout
         try:
             client = Client(address, timeout=f"{connect_timeout}s")
         except (OSError, TimeoutError, ValueError) as err:

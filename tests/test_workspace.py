@@ -336,3 +336,62 @@ def test_bad_scheduler_fails_before_work(design, config, tmp_path):
     with pytest.raises(InvalidInputError, match="scheduler"):
         ws.workspace_map(design, config, scheduler="no such address", workdir=tmp_path)
     assert not list(tmp_path.glob("chunk-*"))
+
+
+# --- command line --------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def cli():
+    from typer.testing import CliRunner
+
+    from hybrid5.studies.cli import app
+    from hybrid5.studies.cli import workspace as _registers  # noqa: F401
+
+    runner = CliRunner()
+    return lambda *args: runner.invoke(app, [str(a) for a in args])
+
+
+@pytest.mark.parametrize(("args", "match"), [
+    (("--resolution", "0"), "resolution = 0.0 m: must be > 0"),
+    (("--resolution", "-0.01"), "must be > 0"),
+    (("--alpha", "3"), "alpha = 3.0 rad is outside"),
+    (("--k-min", "2"), "k_min = 2.0"),
+    (("--scheduler", "not an address"), "--scheduler"),
+    (("--design", "nope"), "--design"),
+])
+def test_cli_bad_input_before_work(cli, tmp_path, args, match):
+    out = tmp_path / "map.nc"
+    result = cli("workspace", *args, "--out", out, "--quiet")
+    assert result.exit_code == 2
+    assert match in result.output
+    assert not out.exists()
+    assert not (tmp_path / "map.nc.chunks").exists()
+
+
+def test_cli_unreachable_scheduler(cli, tmp_path, monkeypatch):
+    monkeypatch.setattr(sweep, "CONNECT_TIMEOUT", 1.0)
+    result = cli("workspace", "--resolution", "0.1", "--scheduler", "tcp://127.0.0.1:9",
+                 "--out", tmp_path / "map.nc", "--quiet")
+    assert result.exit_code == 2
+    assert "no Dask scheduler answers" in result.output
+
+
+def test_cli_workspace_writes_map_and_plots(cli, tmp_path, robot):
+    out = tmp_path / "map.nc"
+    result = cli("workspace", "--resolution", "0.08", "--alpha", "10", "--deg", "--workers", "1",
+                 "--out", out, "--plots", tmp_path / "plots", "--quiet")
+    assert result.exit_code == 0, result.output
+    assert "largest cylinder" in result.output
+    assert not (tmp_path / "map.nc.chunks").exists()
+    with xr.open_dataset(out) as ds:
+        ds.load()
+    assert ds.attrs["alpha"] == pytest.approx(math.radians(10), rel=1e-15)
+    assert ds.attrs["k_min"] == ws.DEFAULT_K_MIN
+    assert ds.attrs["a_req"] == ws.DEFAULT_A_REQ
+    idx, tips = _random_nodes(ds, 20, seed=8)
+    poses = np.column_stack([tips, np.full(20, math.radians(10)), np.zeros(20)])
+    np.testing.assert_allclose(ds["inverse_condition"].values[idx],
+                               robot.inverse_condition(robot.ik(poses)), atol=1e-12)
+    for name in ("slice_xy.png", "slice_xz.png", "region_3d.png"):
+        assert (tmp_path / "plots" / name).stat().st_size > 10_000

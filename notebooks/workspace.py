@@ -1,0 +1,75 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+# ---
+
+# %% [markdown]
+# # Workspace and cycle-time maps of `wu2017`
+#
+# The workspace map gives, on a grid of tool-tip positions with the wrist at fixed
+# $(\alpha, \beta)$: reachability and the failing condition, the inverse condition number of
+# the delta Jacobian, the acceleration capability $a_\max$ (radius of the ball of tool-tip
+# accelerations reachable from rest within the peak joint torques, gravity included), the
+# reachable swing interval with the tool tip held, and the static torque margin. The
+# cycle-time map times the standard 25/305/25 mm cycle at every centre of a horizontal grid.
+# Both run in chunks on Dask. Set `HYBRID5_QUICK=1` for a coarse, fast run.
+
+# %%
+import os
+
+from hybrid5.kinematics import Design, Robot
+from hybrid5.studies import cyclemap as cm
+from hybrid5.studies import plots, sweep
+from hybrid5.studies import workspace as ws
+
+QUICK = os.environ.get("HYBRID5_QUICK") == "1"
+design = Design.load("wu2017")
+robot = Robot(design)
+
+# %% [markdown]
+# ## The workspace map
+# Default bounds: a box around every reachable tool tip, checked to have no reachable node on
+# its faces.
+
+# %%
+config = ws.WorkspaceConfig.make(robot, alpha=0.0, beta=0.0, resolution=0.04 if QUICK else 0.01)
+print(config.grid)
+with sweep.dask_client(n_workers=2, processes=not QUICK) as client:
+    wsmap = ws.workspace_map(design, config, client=client)
+summary = ws.summarize(wsmap, k_min=0.3, a_req=5 * 9.80665)
+print(ws.describe(summary))
+wsmap
+
+# %% [markdown]
+# ## Slices: xy at the busiest height, xz at y = 0
+
+# %%
+fig_xy = plots.slice_figure(wsmap, z=plots.busiest_z(wsmap))
+fig_xy
+
+# %%
+fig_xz = plots.slice_figure(wsmap, y=0.0)
+fig_xz
+
+# %% [markdown]
+# ## The torque-limited workspace (1/κ ≥ 0.3, a_max ≥ 5 g) and its largest cylinder
+
+# %%
+ax = plots.plot_region_3d(wsmap, ws.region_mask(wsmap, 0.3, 5 * 9.80665), summary=summary)
+ax.figure
+
+# %% [markdown]
+# ## Cycle-time map at z = -0.85 m
+
+# %%
+cyc_config = cm.CycleConfig.make(robot, z=-0.85, resolution=0.15 if QUICK else 0.05)
+with sweep.dask_client(n_workers=2, processes=not QUICK) as client:
+    cycmap = cm.cycle_map(design, cyc_config, client=client)
+ok = cycmap["status"].values == int(cm.CycleStatus.OK)
+times = cycmap["cycle_time"].values[ok]
+print(f"cycle time {times.min():.4f} .. {times.max():.4f} s at {ok.sum()} of {ok.size} centres")
+plots.plot_cycle_map(cycmap).figure
