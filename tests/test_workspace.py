@@ -395,3 +395,78 @@ def test_cli_workspace_writes_map_and_plots(cli, tmp_path, robot):
                                robot.inverse_condition(robot.ik(poses)), atol=1e-12)
     for name in ("slice_xy.png", "slice_xz.png", "region_3d.png"):
         assert (tmp_path / "plots" / name).stat().st_size > 10_000
+
+
+# --- cycle-time map --------------------------------------------------------------------------------
+
+
+def distance_solver(design_toml, centres):
+    """A cheap stand-in solver: time = distance of the centre from the axis (status ok)."""
+    return np.hypot(centres[:, 0], centres[:, 1]), np.zeros(len(centres), dtype=np.int8)
+
+
+def test_cycle_map_layout_and_resume(robot, design, client, tmp_path):
+    from hybrid5.studies import cyclemap as cm
+
+    config = cm.CycleConfig.make(robot, z=-0.85, resolution=0.1, chunk_size=7)
+    reference = cm.cycle_map(design, config, solver=distance_solver, client=client)
+    x, y = np.meshgrid(config.cx, config.cy, indexing="ij")
+    np.testing.assert_array_equal(reference["cycle_time"].values, np.hypot(x, y))
+    assert reference["cycle_time"].attrs["units"] == "s"
+    assert reference["cx"].attrs["units"] == "m"
+    assert reference.attrs["cz"] == -0.85
+    saved = []
+
+    def stop(index):
+        saved.append(index)
+        if len(saved) == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        cm.cycle_map(design, config, solver=distance_solver, client=client, workdir=tmp_path,
+                     on_saved=stop)
+    resumed = cm.cycle_map(design, config, solver=distance_solver, client=client,
+                           workdir=tmp_path)
+    xr.testing.assert_identical(resumed, reference)
+
+
+def test_cycle_map_matches_direct_topp(robot, design, client):
+    """Map entries equal a direct TOPP call (A->B twice); an outside centre is flagged."""
+    from hybrid5.optim import paths, topp
+    from hybrid5.studies import cyclemap as cm
+
+    config = cm.CycleConfig.make(robot, z=-0.85, resolution=0.3, lower=(-0.3, 0.0),
+                                 upper=(0.6, 0.1))
+    ds = cm.cycle_map(design, config, client=client)
+    status = ds["status"].values[:, 0]
+    assert status[-1] == cm.CycleStatus.OUTSIDE  # the cycle at x = 0.6 m leaves the workspace
+    assert np.isnan(ds["cycle_time"].values[-1, 0])
+    dynamics = Dynamics(robot)
+    limits = topp.Limits.from_design(design)
+    for i, cx in enumerate(config.cx):
+        if status[i] != cm.CycleStatus.OK:
+            continue
+        one_way = topp.topp(paths.JointPath(robot, paths.standard_cycle((cx, 0.0, -0.85))),
+                            limits, dynamics=dynamics).duration
+        assert ds["cycle_time"].values[i, 0] == pytest.approx(2 * one_way, rel=1e-12)
+        assert 0.2 < ds["cycle_time"].values[i, 0] < 2.0
+    assert (status == cm.CycleStatus.OK).sum() >= 2
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"resolution": 0.0}, "resolution = 0.0 m: must be > 0"),
+    ({"z": float("inf")}, "z = inf: must be finite"),
+    ({"lower": (0.1, 0.0), "upper": (0.1, 0.2)}, "empty box: x"),
+    ({"lower": (0.1, 0.0)}, "give both bounds"),
+])
+def test_cycle_map_bad_config(robot, kwargs, match):
+    from hybrid5.studies import cyclemap as cm
+
+    with pytest.raises(InvalidInputError, match=match):
+        cm.CycleConfig.make(robot, **kwargs)
+
+
+def test_cli_cyclemap_bad_input(cli, tmp_path):
+    result = cli("cyclemap", "--resolution", "-1", "--out", tmp_path / "c.nc", "--quiet")
+    assert result.exit_code == 2
+    assert "resolution = -1.0 m: must be > 0" in result.output
