@@ -248,25 +248,36 @@ class SymbolicDynamics:
                                 ["X", "Xd", "Xdd"], ["q", "qd", "qdd", "tau"])
 
 
-def _compiled(function: ca.Function, jit: bool) -> ca.Function:
-    """``function`` compiled by CasADi's JIT (system C compiler), or itself if ``jit`` is off.
+def compile_function(function: ca.Function, jit: bool = True, *, options: dict | None = None,
+                     flags: tuple[str, ...] = ("-O1",)) -> ca.Function:
+    """``function`` rebuilt with ``options`` and compiled by CasADi's JIT (system C compiler).
 
-    If no compiler works, warn and keep the interpreted function (same results, slower).
+    Sources and objects go to the temporary folder, not the working directory. With ``jit``
+    off, or if no compiler works (then with a warning), the interpreted function is returned:
+    same results, several times slower. Every module that compiles CasADi functions uses this.
     """
+    options = dict(options or {})
+
+    def rebuilt(extra: dict) -> ca.Function:
+        return ca.Function(function.name(), function.sx_in(),
+                           function.call(function.sx_in()), function.name_in(),
+                           function.name_out(), {**options, **extra})
+
     if not jit:
-        return function
+        return rebuilt({}) if options else function
     try:
-        return ca.Function(
-            function.name() + "_jit", function.sx_in(), function.call(function.sx_in()),
-            function.name_in(), function.name_out(),
-            {"jit": True, "compiler": "shell",
-             # sources and objects in the temp folder (removed after loading), not the cwd
-             "jit_options": {"flags": ["-O1"], "directory": tempfile.gettempdir() + os.sep}})
+        return rebuilt({"jit": True, "compiler": "shell",
+                        "jit_options": {"flags": list(flags),
+                                        "directory": tempfile.gettempdir() + os.sep}})
     except RuntimeError as err:
         warnings.warn(f"CasADi JIT compilation of {function.name()!r} failed ({err}); using the "
                       f"interpreted function (same results, about 15x slower)", RuntimeWarning,
                       stacklevel=3)
-        return function
+        return rebuilt({})
+
+
+#: Until studies/workspace.py moves to the public name.
+_compiled = compile_function
 
 
 class Dynamics:
@@ -318,15 +329,15 @@ class Dynamics:
 
     @cached_property
     def _id_fn(self) -> ca.Function:
-        return _compiled(self.symbolic.inverse_dynamics, self.jit)
+        return compile_function(self.symbolic.inverse_dynamics, self.jit)
 
     @cached_property
     def _path_fn(self) -> ca.Function:
-        return _compiled(self.symbolic.path_coefficients, self.jit)
+        return compile_function(self.symbolic.path_coefficients, self.jit)
 
     @cached_property
     def _task_fn(self) -> ca.Function:
-        return _compiled(self.symbolic.task, self.jit)
+        return compile_function(self.symbolic.task, self.jit)
 
     # --- validation ------------------------------------------------------------------------------
 

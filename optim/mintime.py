@@ -80,7 +80,6 @@ from __future__ import annotations
 
 import json
 import math
-import tempfile
 import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -90,7 +89,7 @@ import casadi as ca
 import numpy as np
 
 from hybrid5.kinematics.design import JOINT_NAMES
-from hybrid5.kinematics.dynamics import Dynamics
+from hybrid5.kinematics.dynamics import Dynamics, compile_function
 from hybrid5.kinematics.errors import InvalidInputError
 from hybrid5.kinematics.robot import POSE_NAMES, Robot, _as_rows
 
@@ -581,22 +580,6 @@ def verify_trajectory(result: MinTimeResult, *, density: int = VERIFY_DENSITY,
 # --- the NLP ---------------------------------------------------------------------------------------
 
 
-def _compile(function: ca.Function, options: dict) -> ca.Function:
-    """``function`` rebuilt with ``options`` and compiled (CasADi JIT, ``-O0``) in the temporary
-    folder (CasADi removes its files); the interpreted version (same results, slower) with a
-    warning if no compiler works."""
-    jit = {"jit": True, "compiler": "shell", "jit_name": function.name(),
-           "jit_options": {"flags": ["-O0"], "directory": tempfile.gettempdir() + "/"}}
-    try:
-        return ca.Function(function.name(), function.sx_in(), function.call(function.sx_in()),
-                           function.name_in(), function.name_out(), {**options, **jit})
-    except RuntimeError as err:
-        warnings.warn(f"CasADi JIT compilation of {function.name()!r} failed ({err}); using the "
-                      "interpreted function (same results, slower)", RuntimeWarning, stacklevel=3)
-        return ca.Function(function.name(), function.sx_in(), function.call(function.sx_in()),
-                           function.name_in(), function.name_out(), options)
-
-
 @dataclass(frozen=True)
 class _Structure:
     """What fixes the NLP's sparsity: the cache key of a transcription."""
@@ -751,14 +734,10 @@ class MinTimePlanner:
                           ["q", "qd", "qdd", "out_tau"],
                           ["jac_tau_q", "jac_tau_qd", "jac_tau_qdd"])
         base = ca.Function("mintime_tau", [q, qd, qdd], [tau], ["q", "qd", "qdd"], ["tau"])
-        if self.jit:
-            jac = _compile(jac, {})
+        jac = compile_function(jac, self.jit, flags=("-O0",))
         options = {"custom_jacobian": jac, "jac_penalty": 0, "enable_forward": False,
                    "enable_reverse": False, "enable_fd": False}
-        if self.jit:
-            return _compile(base, options)
-        return ca.Function(base.name(), base.sx_in(), base.call(base.sx_in()), base.name_in(),
-                           base.name_out(), options)
+        return compile_function(base, self.jit, options=options, flags=("-O0",))
 
     @cached_property
     def tip_function(self) -> ca.Function:
