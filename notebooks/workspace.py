@@ -42,25 +42,25 @@ with sweep.dask_client(n_workers=2, processes=not QUICK) as client:
     wsmap = ws.workspace_map(design, config, client=client)
 summary = ws.summarize(wsmap, k_min=0.3, a_req=5 * 9.80665)
 print(ws.describe(summary))
-wsmap
+wsmap  # noqa: B018 (shown as the cell output)
 
 # %% [markdown]
 # ## Slices: xy at the busiest height, xz at y = 0
 
 # %%
 fig_xy = plots.slice_figure(wsmap, z=plots.busiest_z(wsmap))
-fig_xy
+fig_xy  # noqa: B018
 
 # %%
 fig_xz = plots.slice_figure(wsmap, y=0.0)
-fig_xz
+fig_xz  # noqa: B018
 
 # %% [markdown]
 # ## The torque-limited workspace (1/κ ≥ 0.3, a_max ≥ 5 g) and its largest cylinder
 
 # %%
 ax = plots.plot_region_3d(wsmap, ws.region_mask(wsmap, 0.3, 5 * 9.80665), summary=summary)
-ax.figure
+ax.figure  # noqa: B018
 
 # %% [markdown]
 # ## Cycle-time map at z = -0.85 m
@@ -72,4 +72,4 @@ with sweep.dask_client(n_workers=2, processes=not QUICK) as client:
 ok = cycmap["status"].values == int(cm.CycleStatus.OK)
 times = cycmap["cycle_time"].values[ok]
 print(f"cycle time {times.min():.4f} .. {times.max():.4f} s at {ok.sum()} of {ok.size} centres")
-plots.plot_cycle_map(cycmap).figure
+plots.plot_cycle_map(cycmap).figure  # noqa: B018

@@ -33,7 +33,7 @@ On a 3-D grid of tool-tip positions :math:`P = (x, y, z)` with the wrist at fixe
 ``swing_min``, ``swing_max``
     the interval of swing angles containing the map's :math:`\alpha` over which the pose stays
     reachable with the tool tip held at the node: a march outward from :math:`\alpha` in steps of
-    ``swing_step`` (default 0.05 rad) until a pose fails or the swing limit is met, then bisection
+    ``swing_step`` (default 0.1 rad) until a pose fails or the swing limit is met, then bisection
     of the last step to ``swing_tol`` (default 1e-6 rad), for all nodes at once. A gap in the
     reachable swing angles narrower than ``swing_step`` can be stepped over.
 ``torque_margin``
@@ -72,7 +72,7 @@ DEFAULT_K_MIN = 0.3
 DEFAULT_A_REQ = 5.0 * GRAVITY
 #: Default grid resolution (m), coarse swing step and swing tolerance (rad).
 DEFAULT_RESOLUTION = 0.01
-DEFAULT_SWING_STEP = 0.05
+DEFAULT_SWING_STEP = 0.1
 DEFAULT_SWING_TOL = 1e-6
 #: Grid nodes per Dask chunk.
 DEFAULT_CHUNK_SIZE = 50_000

@@ -175,7 +175,7 @@ def test_swing_range_agrees_with_a_fine_march(robot, design):
     tips = np.column_stack([rng.uniform(-0.4, 0.4, 3000), rng.uniform(-0.4, 0.4, 3000),
                             rng.uniform(-1.2, -0.6, 3000)])
     tips = tips[robot.reachability(np.column_stack([tips, np.zeros((3000, 2))])).reachable]
-    coarse = ws.swing_range(robot, tips, 0.0, 0.0, step=0.05, tol=1e-7)
+    coarse = ws.swing_range(robot, tips, 0.0, 0.0, step=ws.DEFAULT_SWING_STEP, tol=1e-7)
     fine = ws.swing_range(robot, tips, 0.0, 0.0, step=0.004, tol=1e-7)
     for a, b in zip(coarse, fine, strict=True):
         assert np.mean(np.abs(a - b) <= 2e-7) > 0.999
