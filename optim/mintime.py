@@ -1094,35 +1094,15 @@ def track_in_mujoco(result: MinTimeResult, *, timestep: float | None = None) -> 
     error measures how well the two models (hybrid5's Lagrange dynamics and MuJoCo's
     constrained multibody model) and the discretisation agree.
     """
-    import mujoco
-
-    from hybrid5.kinematics.mjcf import MujocoModel
+    from hybrid5.kinematics.mjcf import MujocoModel, simulate_feedforward
 
     mj = MujocoModel(result.robot.design) if timestep is None else MujocoModel(
         result.robot.design, timestep=timestep)
-    model = mj.model
-    data = mujoco.MjData(model)
-    dt = float(model.opt.timestep)
-    n = math.ceil(result.duration / dt - 1e-9)
-    t_mid = np.minimum((np.arange(n) + 0.5) * dt, result.duration)
-    q, qd, qdd, _ = result.state(t_mid)
-    tau = np.asarray(result.dynamics.inverse_dynamics(q, qd, qdd))
-    st = mj.state(result.q[0], result.qd[0])
-    data.qpos[:] = st.qpos
-    data.qvel[:] = st.qvel
-    mujoco.mj_forward(model, data)
-    q_sim = np.empty((n + 1, 5))
-    q_sim[0] = mj.joints(data.qpos, data.qvel)[0]
-    for k in range(n):
-        data.ctrl[:] = tau[k]
-        mujoco.mj_step(model, data)
-        q_sim[k + 1] = mj.joints(data.qpos, data.qvel)[0]
-    t = np.arange(n + 1) * dt
-    q_ref = result.state(t)[0]
-    err = q_sim - q_ref
-    tip_err = np.linalg.norm(result.robot.fk(q_sim)[:, :3] - result.robot.fk(q_ref)[:, :3],
-                             axis=1)
-    result.tracking = Tracking(t, err, np.abs(err).max(axis=0), float(tip_err.max()), dt)
+    run = simulate_feedforward(mj, lambda t: result.state(np.minimum(t, result.duration))[:3],
+                               result.duration, result.dynamics)
+    err = run.q - run.q_plan
+    result.tracking = Tracking(run.t, err, np.abs(err).max(axis=0), float(run.tool_error.max()),
+                               float(mj.model.opt.timestep))
     return result.tracking
 
 

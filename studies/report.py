@@ -190,10 +190,74 @@ neglected) against the exact model along the standard cycle with a smooth
                    {"peak_error_percent": peak.tolist()})
 
 
+def section_mintime(config: ReportConfig) -> Section:
+    from matplotlib.figure import Figure
+
+    from hybrid5.optim.mintime import (
+        MinTimePlanner,
+        plot_tool_path,
+        plot_torques,
+        standard_obstacle,
+        track_in_mujoco,
+    )
+
+    robot = Robot(Design.load(config.design))
+    planner = MinTimePlanner(robot, robot.dynamics)
+    start = np.array([-0.1525, 0.0, -0.85, 0.0, 0.0])
+    n = 50 if config.quick else 100
+    cases = {"roll 90 deg": start + np.array([0.305, 0, 0, 0, math.pi / 2]),
+             "no roll": start + np.array([0.305, 0, 0, 0, 0])}
+    results, rows, numbers = {}, [], {}
+    for name, goal in cases.items():
+        free = planner.solve(start, goal, n_intervals=n)
+        gate = planner.solve(start, goal, floor=-0.85, keep_out=[standard_obstacle()], n_intervals=n)
+        track = track_in_mujoco(gate)
+        results[name] = gate
+        rows.append([name, f"{free.warm_duration * 1e3:.2f}", f"{free.duration * 1e3:.2f}",
+                     f"{gate.warm_duration * 1e3:.2f}", f"{gate.duration * 1e3:.2f}",
+                     f"{100 * gate.gain:.1f} %", f"{track.max_tip_error * 1e3:.3f}"])
+        numbers[name] = {"line_topp_s": free.warm_duration, "free_s": free.duration,
+                         "gate_topp_s": gate.warm_duration, "free_obstacle_s": gate.duration,
+                         "gain_over_gate": gate.gain, "mujoco_tip_error_m": track.max_tip_error,
+                         "verification_passed": gate.verification.passed}
+    from hybrid5.optim.paths import JointPath, standard_cycle
+    from hybrid5.optim.topp import Limits, topp
+
+    cycle = topp(JointPath(robot, standard_cycle()), Limits.from_design(robot.design),
+                 dynamics=robot.dynamics, n_gridpoints=300 if config.quick else 1000)
+    with_obstacle = numbers["roll 90 deg"]["free_obstacle_s"]
+    numbers["standard_cycle_topp_s"] = cycle.duration
+    numbers["gain_over_standard_cycle"] = 1.0 - with_obstacle / cycle.duration
+    fig = Figure(figsize=(12, 4), layout="constrained")
+    axes = fig.subplots(1, 2)
+    plot_tool_path(results["no roll"], axes[0])
+    plot_torques(results["no roll"], axes[1])
+    table = _table(["move A -> B", "TOPP, straight line (ms)", "free path (ms)",
+                    "TOPP, gate path (ms)", "free path, 25 mm obstacle (ms)", "gain over gate",
+                    "MuJoCo tip error (mm)"], rows)
+    text = f"""Rest-to-rest from A = (-152.5, 0, -850 mm) to B = A + (305, 0, 0) mm, path free (CasADi/IPOPT,
+{n} intervals, exact torque limits at both ends of every interval), without and with the
+standard cycle's 25 mm obstacle and a floor at z = -850 mm, against the time-optimal motion
+along the straight line and along the gate path. With the 90 deg roll the roll drive's speed
+sets the time (pi/2 / 12.57 rad/s + its acceleration) and the obstacle costs nothing.
+
+{table}
+
+Against the time-optimal motion along the standard cycle's own gate path (25/305/25 mm, 12.5 mm
+blends, the same roll: {cycle.duration * 1e3:.2f} ms, section above), the free path over the
+obstacle takes {with_obstacle * 1e3:.2f} ms, {100 * numbers["gain_over_standard_cycle"]:.1f} % less.
+Every trajectory is verified between nodes (torques, speeds, clearances); MuJoCo runs the
+obstacle solutions open loop on their own torques (the figure: the move without roll).
+"""
+    return Section("mintime", "Minimum-time motion, path free", text, {"mintime_no_roll": fig},
+                   {"mintime_no_roll": results["no roll"].sample(1000.0)}, numbers)
+
+
 SECTIONS: dict[str, Callable[[ReportConfig], Section]] = {
     "paper": section_paper,
     "topp": section_topp,
     "simplified": section_simplified,
+    "mintime": section_mintime,
 }
 
 
