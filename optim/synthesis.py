@@ -1112,6 +1112,8 @@ class CycleCheck:
         Every TOPP solution passed the check between gridpoints.
     binding : tuple of dict
         Per centre, intervals on which each limit binds (``ToppResult.summary``).
+    results : tuple of ToppResult
+        The TOPP solutions (profiles, samples, plots), one per centre.
     """
 
     centres: tuple
@@ -1120,6 +1122,7 @@ class CycleCheck:
     gridpoints: tuple[int, ...]
     verified: bool
     binding: tuple[dict[str, int], ...]
+    results: tuple = field(default=(), repr=False, compare=False)
 
     def as_dict(self) -> dict[str, Any]:
         return {"centres": [list(c) for c in self.centres], "cycle_times": list(self.cycle_times),
@@ -1146,7 +1149,7 @@ def cycle_check(design: Design, centres, *, n_gridpoints: int = CYCLE_CHECK_GRID
     robot = Robot(design)
     dynamics = Dynamics(robot, jit=False)
     limits = Limits.from_design(design)
-    times, sizes, binding, verified = [], [], [], True
+    times, sizes, binding, verified, results = [], [], [], True, []
     for k, c in enumerate(centres):
         grid = None if gridpoints is None else gridpoints[k]
         res = topp(JointPath(robot, standard_cycle(c)), limits, dynamics=dynamics,
@@ -1155,8 +1158,9 @@ def cycle_check(design: Design, centres, *, n_gridpoints: int = CYCLE_CHECK_GRID
         sizes.append(int(res.s.shape[0]))
         binding.append(res.summary()["binding_intervals"])
         verified &= bool(res.verification.passed)
+        results.append(res)
     return CycleCheck(tuple(tuple(c) for c in centres), tuple(times), float(np.mean(times)),
-                      tuple(sizes), verified, tuple(binding))
+                      tuple(sizes), verified, tuple(binding), tuple(results))
 
 
 @dataclass(frozen=True)
