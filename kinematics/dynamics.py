@@ -201,6 +201,21 @@ class TaskDynamics:
     tau: np.ndarray
 
 
+def lagrange_torques(kinetic, potential, q, qd, qdd):
+    r"""Lagrange's equations by CasADi AD: momentum, gravity and the torques.
+
+    :math:`p = \partial T/\partial\dot q`, :math:`g = \partial V/\partial q` and
+    :math:`\tau = \dot p - \partial T/\partial q + g` with
+    :math:`\dot p = \frac{\partial p}{\partial\dot q}\ddot q + \frac{\partial p}{\partial q}\dot q`
+    (the seed's eq. (19) with the loop constraints eliminated). ``kinetic`` and ``potential``
+    are SX expressions of the SX symbols ``q``, ``qd``; ``qdd`` is a symbol too.
+    """
+    momentum = ca.gradient(kinetic, qd)
+    gravity = ca.gradient(potential, q)
+    tau = ca.jtimes(momentum, qd, qdd) + ca.jtimes(momentum, q, qd) - ca.gradient(kinetic, q) + gravity
+    return momentum, gravity, tau
+
+
 class SymbolicDynamics:
     """CasADi functions of one design's dynamics (SX graphs, built once).
 
@@ -223,10 +238,7 @@ class SymbolicDynamics:
     def __init__(self, robot: Robot, variant: str):
         q, qd, qdd = (ca.SX.sym(n, 5) for n in ("q", "qd", "qdd"))
         kinetic, potential = energies(q, qd, _body_values(robot.design), variant=variant)
-        momentum = ca.gradient(kinetic, qd)
-        gravity = ca.gradient(potential, q)
-        tau = (ca.jtimes(momentum, qd, qdd) + ca.jtimes(momentum, q, qd)
-               - ca.gradient(kinetic, q) + gravity)
+        momentum, gravity, tau = lagrange_torques(kinetic, potential, q, qd, qdd)
         self.energy = ca.Function("energy", [q, qd], [kinetic, potential],
                                   ["q", "qd"], ["T", "V"])
         self.mass_matrix = ca.Function("mass_matrix", [q], [ca.jacobian(momentum, qd)],
@@ -274,10 +286,6 @@ def compile_function(function: ca.Function, jit: bool = True, *, options: dict |
                       f"interpreted function (same results, about 15x slower)", RuntimeWarning,
                       stacklevel=3)
         return rebuilt({})
-
-
-#: Until studies/workspace.py moves to the public name.
-_compiled = compile_function
 
 
 class Dynamics:
@@ -552,10 +560,7 @@ def design_path_coefficients(design, *, variant: str = "exact") -> ca.Function:
     v.reflected_inertia = tuple(n**2 * float(j) for n, j in zip(ratio, drives.rotor_inertia,
                                                                    strict=True))
     kinetic, potential = energies(q, dq, v, variant=variant)
-    momentum = ca.gradient(kinetic, dq)
-    gravity = ca.gradient(potential, q)
-    tau = (ca.jtimes(momentum, dq, ddq) + ca.jtimes(momentum, q, dq)
-           - ca.gradient(kinetic, q) + gravity)
+    momentum, gravity, tau = lagrange_torques(kinetic, potential, q, dq, ddq)
     torque_limit = ca.vertcat(*(n * float(t) for n, t in zip(ratio, drives.motor_peak_torque,
                                                               strict=True)))
     speed_limit = ca.vertcat(*(float(w) / n for n, w in zip(ratio, drives.motor_max_speed,

@@ -63,7 +63,7 @@ import numpy as np
 import xarray as xr
 
 from hybrid5.kinematics import Design, InvalidInputError, Reason, Robot, delta, wrist
-from hybrid5.kinematics.dynamics import GRAVITY, Dynamics, _compiled
+from hybrid5.kinematics.dynamics import GRAVITY, Dynamics, compile_function
 
 from . import sweep
 
@@ -355,7 +355,7 @@ class PointEvaluator:
         function = ca.Function("static_capability", [q],
                                [symbolic.gravity(q), symbolic.mass_matrix(q)[:, :3]],
                                ["q"], ["g", "M3"])
-        self._capability = _compiled(function, jit)
+        self._capability = compile_function(function, jit)
         self.peak_torque = np.asarray(design.drives.peak_torque, dtype=float)
 
     def gravity_and_coupling(self, joints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
