@@ -442,12 +442,13 @@ def simulate_feedforward(model: MujocoModel, plan, duration: float, dynamics) ->
 
 
 def render(model: MujocoModel, q, *, width: int = 640, height: int = 480, azimuth: float = 135.0,
-           elevation: float = -10.0, distance: float = 1.5) -> np.ndarray:
+           elevation: float = -10.0, distance: float | None = None) -> np.ndarray:
     """An RGB picture (height, width, 3) uint8 of the robot at joints ``q``, rendered by MuJoCo.
 
     Off screen through EGL when there is no display (``MUJOCO_GL=egl``, set when this module is
     imported unless MuJoCo was imported before or the user chose a backend); the free camera
-    looks at the middle of the robot from ``azimuth`` and ``elevation`` (deg) at ``distance`` (m).
+    looks at the middle between the base and the tool tip from ``azimuth`` and ``elevation``
+    (deg), at ``distance`` (m; default enough to show the base and the tool).
     """
     import mujoco
 
@@ -457,8 +458,11 @@ def render(model: MujocoModel, q, *, width: int = 640, height: int = 480, azimut
     data.qpos[:] = state.qpos
     mujoco.mj_forward(m, data)
     camera = mujoco.MjvCamera()
-    camera.lookat[:] = (0.0, 0.0, -0.4 * (model.design.geometry.L1 + model.design.geometry.L2))
-    camera.azimuth, camera.elevation, camera.distance = azimuth, elevation, distance
+    tip = model.robot.fk(q, strict=True)[:3]
+    camera.lookat[:] = 0.5 * tip
+    span = max(float(np.linalg.norm(tip)), model.design.geometry.L1 + model.design.geometry.R)
+    camera.azimuth, camera.elevation = azimuth, elevation
+    camera.distance = 1.7 * span if distance is None else distance
     with mujoco.Renderer(m, height, width) as renderer:
         renderer.update_scene(data, camera)
         return renderer.render().copy()

@@ -235,7 +235,8 @@ def section_mintime(config: ReportConfig) -> Section:
     table = _table(["move A -> B", "TOPP, straight line (ms)", "free path (ms)",
                     "TOPP, gate path (ms)", "free path, 25 mm obstacle (ms)", "gain over gate",
                     "MuJoCo tip error (mm)"], rows)
-    text = f"""Rest-to-rest from A = (-152.5, 0, -850 mm) to B = A + (305, 0, 0) mm, path free (CasADi/IPOPT,
+    text = f"""\
+Rest-to-rest from A = (-152.5, 0, -850 mm) to B = A + (305, 0, 0) mm, path free (CasADi/IPOPT,
 {n} intervals, exact torque limits at both ends of every interval), without and with the
 standard cycle's 25 mm obstacle and a floor at z = -850 mm, against the time-optimal motion
 along the straight line and along the gate path. With the 90 deg roll the roll drive's speed
@@ -253,11 +254,134 @@ obstacle solutions open loop on their own torques (the figure: the move without 
                    {"mintime_no_roll": results["no roll"].sample(1000.0)}, numbers)
 
 
+def section_synthesis(config: ReportConfig) -> Section:
+    from matplotlib.figure import Figure
+
+    from hybrid5.kinematics.mjcf import MujocoModel, render
+    from hybrid5.optim import synthesis as sy
+
+    base = Design.load(config.design)
+    cylinder = sy.Cylinder(radius=0.3, height=0.2, z_top=-0.70)
+    problem = sy.KinematicProblem(base, cylinder, k_min=0.3, vary=("R-r", "L1", "L2"))
+    result = sy.solve_kinematic(problem)
+    dense = sy.recheck(problem, result.design)
+    base_eval = sy.evaluate_values(problem, {"R-r": base.geometry.delta_offset,
+                                             "L1": base.geometry.L1, "L2": base.geometry.L2})
+    v = result.values
+    numbers = {"kinematic": result.summary(), "recheck_passed": dense.passed,
+               "recheck_points": dense.n_points, "recheck_min_condition": dense.min_condition}
+    rows = [["base " + config.design, f"{base.geometry.delta_offset:.4f}", f"{base.geometry.L1:.4f}",
+             f"{base.geometry.L2:.4f}", f"{base.geometry.L1 + base.geometry.L2:.4f}",
+             f"{base_eval.min_condition:.3f}"],
+            ["IPOPT optimum", f"{v['R-r']:.4f}", f"{v['L1']:.4f}", f"{v['L2']:.4f}",
+             f"{result.objective:.4f}", f"{result.min_condition:.3f}"]]
+    text_cycle = ""
+    if not config.quick:
+        cyc_problem = sy.CycleProblem(base, cylinder, k_min=0.3, vary=("R-r", "L1", "L2", "gear"))
+        cyc = sy.solve_cycle(cyc_problem)
+        check = sy.cycle_check(cyc.design, cyc_problem.centres)
+        base_check = sy.cycle_check(base, cyc_problem.centres)
+        numbers["cycle"] = {**cyc.summary(), "verified_cycle_time_s": check.cycle_time,
+                            "base_verified_cycle_time_s": base_check.cycle_time}
+        text_cycle = f"""
+**Co-design** (the same workspace and kinematic constraints, also varying the delta gear ratio;
+the TOPP transcription of the standard cycle at {len(cyc_problem.centres)} centres and the design
+solved as one NLP): mean cycle time {cyc.cycle_time:.4f} s in the NLP, {check.cycle_time:.4f} s
+recomputed by the verified TOPP-RA on the written design, against {base_check.cycle_time:.4f} s
+for `{config.design}`; binding: {", ".join(sorted(cyc.binding)[:6])}.
+"""
+    table = _table(["design", "R - r (m)", "L1 (m)", "L2 (m)", "L1 + L2 (m)",
+                    "smallest inverse condition"], rows)
+    text = f"""\
+**Smallest robot for a prescribed workspace**: an upright cylinder of tool-tip positions, radius
+0.3 m, height 0.2 m, top at z = -0.70 m (alpha = 0), reachable within the drive range and the
+ball-joint cone with inverse condition >= 0.3 everywhere; minimise L1 + L2 over R - r, L1, L2
+(IPOPT on the exact symbolic kinematics, {result.stats.iterations} iterations,
+{result.stats.total_time:.2f} s). Binding: {", ".join(result.active)}.
+
+{table}
+
+Dense recheck on {dense.n_points} points (4x finer): {"passed" if dense.passed else "FAILED"},
+smallest inverse condition {dense.min_condition:.4f}. The brute-force proof (Dask sweep,
+Pareto front) is `hybrid5 synth --problem kinematic ...` (docs/synthesis.md).
+{text_cycle}"""
+    fig = Figure(figsize=(10, 4.2), layout="constrained")
+    for ax, design, title in zip(fig.subplots(1, 2), (base, result.design),
+                                 (f"{config.design} (L1 + L2 = {base.geometry.L1 + base.geometry.L2:.3f} m)",
+                                  f"optimum (L1 + L2 = {result.objective:.3f} m)"), strict=True):
+        pose = np.array([cylinder.radius, 0.0, cylinder.z_top - cylinder.height, 0.0, 0.0])
+        ax.imshow(render(MujocoModel(design), Robot(design).ik(pose, strict=True)))
+        ax.set_axis_off()
+        ax.set_title(title + ", tool at the cylinder's bottom rim", fontsize=9)
+    return Section("synthesis", "Dimensional synthesis", text, {"synthesis_designs": fig},
+                   {"synthesis_design": {"toml": result.design.to_toml()}}, numbers)
+
+
+def section_workspace(config: ReportConfig) -> Section:
+    from .plots import busiest_z, plot_region_3d, slice_figure
+    from .workspace import WorkspaceConfig, describe, region_mask, summarize, workspace_map
+
+    design = Design.load(config.design)
+    robot = Robot(design)
+    resolution = 0.025 if config.quick else 0.01
+    ds = workspace_map(design, WorkspaceConfig.make(robot, resolution=resolution), n_workers=2)
+    summary = summarize(ds)
+    mask = region_mask(ds, summary.k_min, summary.a_req)
+    figures = {"workspace_slice_xz": slice_figure(ds, y=0.0),
+               "workspace_slice_xy": slice_figure(ds, z=busiest_z(ds))}
+    ax = plot_region_3d(ds, mask, summary=summary)
+    ax.figure.suptitle(f"torque-limited workspace: 1/kappa >= {summary.k_min:g}, "
+                       f"a_max >= {summary.a_req:.4g} m/s^2")
+    figures["workspace_region_3d"] = ax.figure
+    acc = ds["accel_capability"].values[ds["reachable"].values.astype(bool)]
+    text = f"""\
+Tool-tip grid every {resolution * 1e3:g} mm over the whole reachable workspace (alpha = beta = 0,
+{ds["reachable"].size} nodes, computed in chunks on a local Dask cluster):
+
+```
+{describe(summary)}
+```
+
+Acceleration capability (radius of the ball of tool-tip accelerations reachable from rest
+within the peak torques, gravity included) from {np.nanmin(acc):.3g} to {np.nanmax(acc):.3g}
+m/s^2, median {np.nanmedian(acc):.3g} m/s^2.
+"""
+    numbers = {"resolution_m": resolution, **{k: v for k, v in summary.as_attrs().items()}}
+    return Section("workspace", "Workspace map", text, figures, {"workspace_map": ds}, numbers)
+
+
+def section_cyclemap(config: ReportConfig) -> Section:
+    from .cyclemap import CycleConfig, cycle_map
+    from .plots import plot_cycle_map
+
+    design = Design.load(config.design)
+    resolution = 0.1 if config.quick else 0.05
+    cycle_config = CycleConfig.make(Robot(design), resolution=resolution)
+    ds = cycle_map(design, cycle_config, n_workers=2)
+    times = ds["cycle_time"].values
+    ok = np.isfinite(times)
+    ax = plot_cycle_map(ds)
+    text = f"""\
+The standard cycle's time (A -> B -> A, time-optimal under the torque and speed limits, TOPP-RA
+verified between gridpoints) with its centre on a {resolution * 1e3:g} mm grid at
+z = {cycle_config.cz:.3f} m: feasible at
+{int(ok.sum())} of {times.size} centres, from {np.nanmin(times):.4f} to {np.nanmax(times):.4f} s.
+"""
+    numbers = {"resolution_m": resolution, "feasible_centres": int(ok.sum()),
+               "centres": int(times.size), "cycle_time_min_s": float(np.nanmin(times)),
+               "cycle_time_max_s": float(np.nanmax(times))}
+    return Section("cyclemap", "Cycle-time map", text, {"cyclemap": ax.figure}, {"cyclemap": ds},
+                   numbers)
+
+
 SECTIONS: dict[str, Callable[[ReportConfig], Section]] = {
     "paper": section_paper,
     "topp": section_topp,
     "simplified": section_simplified,
+    "workspace": section_workspace,
+    "cyclemap": section_cyclemap,
     "mintime": section_mintime,
+    "synthesis": section_synthesis,
 }
 
 

@@ -19,5 +19,6 @@ from . import mintime as _mintime  # noqa: E402, F401
 from . import report as _report  # noqa: E402, F401
 from . import synthesis as _synthesis  # noqa: E402, F401
 from . import topp as _topp  # noqa: E402, F401
+from . import workspace as _workspace  # noqa: E402, F401
 
 __all__ = ["app"]
