@@ -16,10 +16,12 @@
 # accelerations reachable from rest within the peak joint torques, gravity included), the
 # reachable swing interval with the tool tip held, and the static torque margin. The
 # cycle-time map times the standard 25/305/25 mm cycle at every centre of a horizontal grid.
-# Both run in chunks on Dask. Set `HYBRID5_QUICK=1` for a coarse, fast run.
+# Both run in chunks on Dask. Set `HYBRID5_QUICK=1` for a coarse, fast run. Figures are saved to
+# `$HYBRID5_FIGURES` (default `figures/`).
 
 # %%
 import os
+from pathlib import Path
 
 from hybrid5.kinematics import Design, Robot
 from hybrid5.studies import cyclemap as cm
@@ -27,6 +29,7 @@ from hybrid5.studies import plots, sweep
 from hybrid5.studies import workspace as ws
 
 QUICK = os.environ.get("HYBRID5_QUICK") == "1"
+FIGURES = Path(os.environ.get("HYBRID5_FIGURES", "figures"))
 design = Design.load("wu2017")
 robot = Robot(design)
 
@@ -59,7 +62,9 @@ fig_xz  # noqa: B018
 # ## The torque-limited workspace (1/κ ≥ 0.3, a_max ≥ 5 g) and its largest cylinder
 
 # %%
-ax = plots.plot_region_3d(wsmap, ws.region_mask(wsmap, 0.3, 5 * 9.80665), summary=summary)
+mask = ws.region_mask(wsmap, 0.3, 5 * 9.80665)
+ax = plots.plot_region_3d(wsmap, mask, summary=summary)
+print("saved", *plots.save_workspace_plots(wsmap, FIGURES, summary=summary, mask=mask))
 ax.figure  # noqa: B018
 
 # %% [markdown]
@@ -72,4 +77,5 @@ with sweep.dask_client(n_workers=2, processes=not QUICK) as client:
 ok = cycmap["status"].values == int(cm.CycleStatus.OK)
 times = cycmap["cycle_time"].values[ok]
 print(f"cycle time {times.min():.4f} .. {times.max():.4f} s at {ok.sum()} of {ok.size} centres")
+print("saved", plots.save_cyclemap_plot(cycmap, FIGURES))
 plots.plot_cycle_map(cycmap).figure  # noqa: B018
