@@ -314,7 +314,7 @@ Pareto front) is `hybrid5 synth --problem kinematic ...` (docs/synthesis.md).
         ax.set_axis_off()
         ax.set_title(title + ", tool at the cylinder's bottom rim", fontsize=9)
     return Section("synthesis", "Dimensional synthesis", text, {"synthesis_designs": fig},
-                   {"synthesis_design": {"toml": result.design.to_toml()}}, numbers)
+                   {"synthesis_design": result.design}, numbers)
 
 
 def section_workspace(config: ReportConfig) -> Section:
@@ -413,7 +413,9 @@ def run_report(config: ReportConfig, *, on_section: Callable[[str, str], None] |
 
 
 def _write_data(name: str, value: Any, out: Path) -> str:
-    if hasattr(value, "to_netcdf"):
+    if hasattr(value, "to_toml"):
+        path = value.save(out / f"{name}.toml")
+    elif hasattr(value, "to_netcdf"):
         path = out / f"{name}.nc"
         value.to_netcdf(path)
     elif hasattr(value, "to_csv"):
