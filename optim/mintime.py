@@ -78,7 +78,6 @@ reports the tracking error.
 
 from __future__ import annotations
 
-import json
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -492,15 +491,8 @@ class MinTimeResult(SolveResult):
             "verification": None if self.verification is None else self.verification.as_dict(),
             "tracking": None if self.tracking is None else self.tracking.as_dict(),
             "limits": None if self.limits is None else self.limits.as_dict(),
-            "stats": {"solver": self.stats.solver, "iterations": self.stats.iterations,
-                      "attempts": self.stats.attempts, "times_s": dict(self.stats.times),
-                      "notes": list(self.stats.notes)},
+            "stats": self.stats.as_dict(),
         }
-
-    def write_summary(self, path: str | Path) -> Path:
-        out = Path(path)
-        out.write_text(json.dumps(self.summary(), indent=2) + "\n")
-        return out
 
 
 def _polynomial(q0, qd0, qdd, tau):

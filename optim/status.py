@@ -15,11 +15,13 @@ True
 from __future__ import annotations
 
 import enum
+import json
 import time
 import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from hybrid5.kinematics.errors import Hybrid5Error
@@ -133,6 +135,11 @@ class SolveStats:
         """Sum of the phase times (s)."""
         return float(sum(self.times.values()))
 
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready copy: solver, iterations, attempts, ``times_s``, notes."""
+        return {"solver": self.solver, "iterations": self.iterations, "attempts": self.attempts,
+                "times_s": dict(self.times), "notes": list(self.notes)}
+
     @contextmanager
     def timer(self, phase: str) -> Iterator[None]:
         """Add the wall time of the ``with`` block to ``times[phase]``."""
@@ -158,6 +165,17 @@ class SolveResult:
     @property
     def success(self) -> bool:
         return self.status.is_success
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready summary (subclasses add their solution's numbers)."""
+        return {"success": self.success, "status": self.status.value, "message": self.message,
+                "stats": self.stats.as_dict()}
+
+    def write_summary(self, path) -> Path:
+        """Write :meth:`summary` as JSON to ``path`` and return the path."""
+        out = Path(path)
+        out.write_text(json.dumps(self.summary(), indent=2) + "\n")
+        return out
 
 
 def check_status(status: Status, message: str, *, stacklevel: int = 3) -> None:

@@ -734,18 +734,7 @@ class KinematicNLP:
         """
         problem = self.problem
         start = default_start(problem, self.poses) if start is None else dict(start)
-        unknown = sorted(set(start) - set(problem.vary))
-        if unknown:
-            raise InvalidInputError(f"start: variable(s) {unknown} are not varied; varied are "
-                                    f"{list(problem.vary)}")
-        for nm, v in start.items():
-            lo, hi = problem.bounds[nm]
-            if not (math.isfinite(v) and lo <= v <= hi):
-                raise InvalidInputError(f"start[{nm!r}] = {v!r}: outside its bounds [{lo!r}, {hi!r}]")
-        if _n_unassembled(problem, start, self.poses):
-            raise InvalidInputError(f"start = {start}: some samples do not assemble there (the IK "
-                                    "has no real solution); start from a design that reaches "
-                                    "the whole cylinder, or at least assembles at every sample")
+        _check_start(problem, start, self.poses, complete=False)
         stats = SolveStats(solver="ipopt", attempts=1)
         stats.times["build"] = self.build_time
         with stats.timer("initial_guess"):
@@ -805,6 +794,26 @@ def _n_unassembled(problem: KinematicProblem, values: Mapping[str, float], poses
     platform = wrist.platform_from_tip(tuple(poses[:, :3].T), poses[:, 3], g.L3, g.tool_length)
     thetas = robot.ik_platform(np.column_stack(platform))  # NaN where an arm cannot close
     return int(np.sum(~np.isfinite(thetas).all(axis=1)))
+
+
+def _check_start(problem, start: Mapping[str, float], poses: np.ndarray, *, complete: bool) -> None:
+    """Reject a start naming a variable that is not varied, missing one (when ``complete``),
+    outside its bounds, or at which some sample does not assemble."""
+    unknown = sorted(set(start) - set(problem.vary))
+    if unknown:
+        raise InvalidInputError(f"start: variable(s) {unknown} are not varied; varied are "
+                                f"{list(problem.vary)}")
+    missing = sorted(set(problem.vary) - set(start))
+    if complete and missing:
+        raise InvalidInputError(f"start: no value for the varied variable(s) {missing}")
+    for nm, v in start.items():
+        lo, hi = problem.bounds[nm]
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise InvalidInputError(f"start[{nm!r}] = {v!r}: outside its bounds [{lo!r}, {hi!r}]")
+    if _n_unassembled(problem, start, poses):
+        raise InvalidInputError(f"start = {start}: some samples do not assemble there (the IK "
+                                "has no real solution); start from a design that reaches "
+                                "the whole cylinder, or at least assembles at every sample")
 
 
 def latin_hypercube(bounds: Mapping[str, tuple[float, float]], n: int, seed: int) -> np.ndarray:
@@ -1397,21 +1406,7 @@ class CycleNLP:
         """
         problem = self.problem
         start = default_cycle_start(problem, self.poses) if start is None else dict(start)
-        unknown = sorted(set(start) - set(problem.vary))
-        if unknown:
-            raise InvalidInputError(f"start: variable(s) {unknown} are not varied; varied are "
-                                    f"{list(problem.vary)}")
-        missing = sorted(set(problem.vary) - set(start))
-        if missing:
-            raise InvalidInputError(f"start: no value for the varied variable(s) {missing}")
-        for nm, v in start.items():
-            lo, hi = problem.bounds[nm]
-            if not (math.isfinite(v) and lo <= v <= hi):
-                raise InvalidInputError(f"start[{nm!r}] = {v!r}: outside its bounds [{lo!r}, {hi!r}]")
-        if _n_unassembled(problem, start, self.poses):
-            raise InvalidInputError(f"start = {start}: some samples do not assemble there (the IK "
-                                    "has no real solution); start from a design that reaches "
-                                    "the whole cylinder, or at least assembles at every sample")
+        _check_start(problem, start, self.poses, complete=True)
         stats = SolveStats(solver="ipopt", attempts=1)
         stats.times["build"] = self.build_time
         with stats.timer("initial_guess"):

@@ -32,7 +32,6 @@ refined where a limit is exceeded by more than 1 %, until the check passes.
 from __future__ import annotations
 
 import csv
-import json
 import logging
 import math
 import time
@@ -639,15 +638,8 @@ class ToppResult(SolveResult):
             "binding_intervals": {str(n): int(c) for n, c in zip(names, counts, strict=True)},
             "verification": None if self.verification is None else self.verification.as_dict(),
             "limits": None if self.limits is None else self.limits.as_dict(),
-            "stats": {"solver": self.stats.solver, "attempts": self.stats.attempts,
-                      "iterations": self.stats.iterations, "times_s": dict(self.stats.times),
-                      "notes": list(self.stats.notes)},
+            "stats": self.stats.as_dict(),
         }
-
-    def write_summary(self, path: str | Path) -> Path:
-        out = Path(path)
-        out.write_text(json.dumps(self.summary(), indent=2) + "\n")
-        return out
 
 
 # --- the solve ---------------------------------------------------------------------------------
