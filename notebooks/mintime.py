@@ -80,11 +80,11 @@ for name, goal in goals.items():
 # the obstacle within that time, so the obstacle costs nothing.
 
 # %%
-limits = planner.tau_scale, planner.qd_scale
-q_start = robot.ik(start, strict=True)
-beta_acc = limits[0][4] / robot.mass_matrix(q_start)[4, 4]
-bound = (np.pi / 2) / limits[1][4] + limits[1][4] / beta_acc
-print(f"roll: max rate {limits[1][4]:.4f} rad/s, max acceleration {beta_acc:.1f} rad/s², "
+drives = robot.design.drives
+beta_rate = drives.max_speed[4]
+beta_acc = drives.peak_torque[4] / robot.mass_matrix(robot.ik(start, strict=True))[4, 4]
+bound = (np.pi / 2) / beta_rate + beta_rate / beta_acc
+print(f"roll: max rate {beta_rate:.4f} rad/s, max acceleration {beta_acc:.1f} rad/s², "
       f"bound {bound * 1e3:.3f} ms")
 for label, res in zip(("free", "obstacle"), results["roll 90°"], strict=True):
     print(f"  {label}: {res.duration * 1e3:.3f} ms, {100 * (res.duration / bound - 1):+.3f} % "
