@@ -462,7 +462,7 @@ def render(model: MujocoModel, q, *, width: int = 640, height: int = 480, azimut
     camera.lookat[:] = 0.5 * tip
     span = max(float(np.linalg.norm(tip)), model.design.geometry.L1 + model.design.geometry.R)
     camera.azimuth, camera.elevation = azimuth, elevation
-    camera.distance = 1.7 * span if distance is None else distance
+    camera.distance = 2.1 * span if distance is None else distance
     with mujoco.Renderer(m, height, width) as renderer:
         renderer.update_scene(data, camera)
         return renderer.render().copy()

@@ -1085,11 +1085,19 @@ def track_in_mujoco(result: MinTimeResult, *, timestep: float | None = None) -> 
     the middle of the step (numpy inverse dynamics on the exact polynomial). No feedback: the
     error measures how well the two models (hybrid5's Lagrange dynamics and MuJoCo's
     constrained multibody model) and the discretisation agree.
-    """
-    from hybrid5.kinematics.mjcf import MujocoModel, simulate_feedforward
 
-    mj = MujocoModel(result.robot.design) if timestep is None else MujocoModel(
-        result.robot.design, timestep=timestep)
+    The planned torques jump at every node (the acceleration is constant per interval), so a
+    MuJoCo step that straddles a node applies the wrong torque for part of it and leaves a rate
+    error that nothing corrects. The default step is therefore the largest one not above
+    :data:`~hybrid5.kinematics.mjcf.DEFAULT_TIMESTEP` that puts every node on a step boundary,
+    ``h / ceil(h / dt)`` with ``h = T / N``.
+    """
+    from hybrid5.kinematics.mjcf import DEFAULT_TIMESTEP, MujocoModel, simulate_feedforward
+
+    if timestep is None:
+        h = result.duration / result.n_intervals
+        timestep = h / math.ceil(h / DEFAULT_TIMESTEP)
+    mj = MujocoModel(result.robot.design, timestep=timestep)
     run = simulate_feedforward(mj, lambda t: result.state(np.minimum(t, result.duration))[:3],
                                result.duration, result.dynamics)
     err = run.q - run.q_plan

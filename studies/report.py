@@ -215,7 +215,7 @@ def section_mintime(config: ReportConfig) -> Section:
         results[name] = gate
         rows.append([name, f"{free.warm_duration * 1e3:.2f}", f"{free.duration * 1e3:.2f}",
                      f"{gate.warm_duration * 1e3:.2f}", f"{gate.duration * 1e3:.2f}",
-                     f"{100 * gate.gain:.1f} %", f"{track.max_tip_error * 1e3:.3f}"])
+                     f"{100 * gate.gain:.1f} %", f"{track.max_tip_error * 1e6:.3f}"])
         numbers[name] = {"line_topp_s": free.warm_duration, "free_s": free.duration,
                          "gate_topp_s": gate.warm_duration, "free_obstacle_s": gate.duration,
                          "gain_over_gate": gate.gain, "mujoco_tip_error_m": track.max_tip_error,
@@ -234,7 +234,7 @@ def section_mintime(config: ReportConfig) -> Section:
     plot_torques(results["no roll"], axes[1])
     table = _table(["move A -> B", "TOPP, straight line (ms)", "free path (ms)",
                     "TOPP, gate path (ms)", "free path, 25 mm obstacle (ms)", "gain over gate",
-                    "MuJoCo tip error (mm)"], rows)
+                    "MuJoCo tip error (um)"], rows)
     text = f"""\
 Rest-to-rest from A = (-152.5, 0, -850 mm) to B = A + (305, 0, 0) mm, path free (CasADi/IPOPT,
 {n} intervals, exact torque limits at both ends of every interval), without and with the

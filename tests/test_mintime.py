@@ -143,13 +143,16 @@ def test_tool_speed_limit(planner):
 
 
 def test_mujoco_tracks_the_trajectory(free):
-    """Open loop, driven by its own torques, MuJoCo's model follows the plan: the tip within
-    1 mm over a 305 mm move, every joint within 0.01 rad."""
+    """Open loop, driven by its own torques, MuJoCo's model follows the plan: with MuJoCo's steps
+    aligned with the plan's nodes (where the torques jump) the tip stays within 1 um over a
+    305 mm move and every joint within 1e-5 rad; a step straddling the nodes drifts by mm."""
     tr = track_in_mujoco(free)
     assert free.tracking is tr
     assert tr.t[-1] == pytest.approx(free.duration, abs=tr.timestep)
-    assert tr.max_tip_error < 1e-3
-    assert (tr.max_joint_error < 1e-2).all()
+    assert tr.max_tip_error < 1e-6
+    assert (tr.max_joint_error < 1e-5).all()
+    straddling = track_in_mujoco(free, timestep=1e-4)
+    assert straddling.max_tip_error > 10 * tr.max_tip_error
 
 
 def test_warm_start_path_goes_over_the_box():
