@@ -68,7 +68,9 @@ def cycle(points: int = 6) -> None:
     print(f"sweep: {sw['n_designs']} designs, {sw['n_feasible']} feasible, best "
           f"{sw.get('best', {}).get('cycle_time')} s; optimum timed alike "
           f"{sw.get('ipopt_evaluated_like_sweep')} s; {sw['cpu_seconds']:.1f} CPU s, "
-          f"{sw['wall_seconds']:.1f} s wall: IPOPT {sw.get('speedup_cpu', 0):.1f}x faster (CPU)")
+          f"{sw['wall_seconds']:.1f} s wall on 2 workers: IPOPT (2 threads) "
+          f"{sw.get('speedup_wall', 0):.1f}x faster wall to wall, {sw.get('speedup_cpu', 0):.1f}x "
+          "sweep CPU s per IPOPT wall s")
 
 
 if __name__ == "__main__":

@@ -913,6 +913,8 @@ CYCLE_GRIDPOINTS = 60
 CYCLE_CHECK_GRIDPOINTS = 1000
 #: Lower bound on the path speed at interior gridpoints (m/s): keeps every interval time finite.
 SD_MIN = 1e-6
+#: Threads that evaluate the cycle NLP's gridpoint rows (and their derivatives) in parallel.
+CYCLE_THREADS = 2
 #: A TOPP row within this fraction of its limit counts as binding.
 BINDING_TOL = 1e-4
 #: IPOPT options of the cycle NLP (the objective is a time of about 0.4 s).
@@ -1324,7 +1326,7 @@ class CycleNLP:
             delta = np.diff(s)
             sd = ca.MX.sym(f"sd{k}", m + 1)
             acc = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * delta)
-            mapped = rows.map(m)
+            mapped = rows.map(m, "thread", CYCLE_THREADS)
             design_cols = ca.repmat(dvec, 1, m)
             for ends, side, speed in ((s[:-1], "right", sd[:-1]), (s[1:], "left", sd[1:])):
                 derivs = [path(ends, order, side=side).T for order in (0, 1, 2)]
