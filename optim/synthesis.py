@@ -1075,27 +1075,53 @@ class CycleProblem:
                 "max_length": self.max_length}
 
 
-def _cycle_row_function(design: Design) -> ca.Function:
-    r"""CasADi ``(X, X', X'' (5 each), design (5), sd, a) -> rows (10)`` at one gridpoint.
+def _cycle_coefficient_function(design: Design) -> ca.Function:
+    r"""CasADi ``(X, X', X'' (5 each), design (5)) -> coefficients (20, 1)`` at one gridpoint.
 
     The joint path is the closed-form IK with symbolic geometry (:func:`_ik_on_geometry`),
     :math:`q' = \partial q/\partial X\,X'`, :math:`q'' = \partial q'/\partial X\,X' +
     \partial q/\partial X\,X''` by forward AD (``casadi.jtimes``), as in
     :class:`hybrid5.optim.paths.JointPath`; the torque coefficients and limits come from
-    :func:`hybrid5.kinematics.dynamics.design_path_coefficients`. Rows: joint torques
-    :math:`(A a + B\dot s^2 + C)/\tau_{max}` (5) and joint speeds :math:`\dot s\,q'/\dot q_{max}`
-    (5), each within [-1, 1] when the limit is met.
+    :func:`hybrid5.kinematics.dynamics.design_path_coefficients`. Coefficients, stacked:
+    :math:`A/\tau_{max}, B/\tau_{max}, C/\tau_{max}, q'/\dot q_{max}` (5 each). The path
+    inputs are declared non-differentiable (``is_diff_in``): the NLP's path samples are constants,
+    so CasADi's AD only seeds the design values.
     """
     X, dX, ddX = (ca.SX.sym(n, 5) for n in ("X", "dX", "ddX"))
     x = ca.SX.sym("design", len(DESIGN_PATH_VALUES))
-    sd, a = ca.SX.sym("sd"), ca.SX.sym("a")
     values = dict(zip(DESIGN_PATH_VALUES, (x[i] for i in range(x.shape[0])), strict=True))
     _, solved = _ik_on_geometry((X[0], X[1], X[2]), X[3], values, design)
     q = ca.vertcat(*(s[0] for s in solved), X[3], X[4])
     dq = ca.jtimes(q, X, dX)
     ddq = ca.jtimes(dq, X, dX) + ca.jtimes(q, X, ddX)
     A, B, C, torque_limit, speed_limit = design_path_coefficients(design)(q, dq, ddq, x)
-    rows = ca.vertcat((A * a + B * sd**2 + C) / torque_limit, sd * dq / speed_limit)
+    coefficients = ca.vertcat(A / torque_limit, B / torque_limit, C / torque_limit,
+                              dq / speed_limit)
+    return ca.Function("cycle_coefficients", [X, dX, ddX, x], [coefficients],
+                       ["X", "dX", "ddX", "design"], ["coefficients"],
+                       {"is_diff_in": [False, False, False, True]})
+
+
+def _cycle_rows(coefficients, sd, a):
+    r"""The 10 rows ``(10, m)`` at ``m`` gridpoints from :func:`_cycle_coefficient_function`'s
+    ``(20, m)`` coefficients and the path speed ``sd`` and acceleration ``a`` ``(1, m)``:
+    joint torques :math:`(A a + B\dot s^2 + C)/\tau_{max}` (5) and joint speeds
+    :math:`\dot s\,q'/\dot q_{max}` (5), each within [-1, 1] when the limit is met (SX or MX).
+    """
+    c = [coefficients[5 * i:5 * i + 5, :] for i in range(4)]
+    return ca.vertcat(c[0] * ca.repmat(a, 5, 1) + c[1] * ca.repmat(sd**2, 5, 1) + c[2],
+                      c[3] * ca.repmat(sd, 5, 1))
+
+
+def _cycle_row_function(design: Design) -> ca.Function:
+    r"""CasADi ``(X, X', X'' (5 each), design (5), sd, a) -> rows (10)`` at one gridpoint:
+    :func:`_cycle_rows` of :func:`_cycle_coefficient_function` (for the checks; the NLP maps the
+    coefficient function and forms the rows outside it, so that its AD seeds the heavy kinematic
+    and dynamic formulas with the design values only)."""
+    coefficients = _cycle_coefficient_function(design)
+    X, dX, ddX, x = coefficients.sx_in()
+    sd, a = ca.SX.sym("sd"), ca.SX.sym("a")
+    rows = _cycle_rows(coefficients(X, dX, ddX, x), sd, a)
     return ca.Function("cycle_rows", [X, dX, ddX, x, sd, a], [rows],
                        ["X", "dX", "ddX", "design", "sd", "a"], ["rows"])
 
@@ -1308,7 +1334,7 @@ class CycleNLP:
         n = self.poses.shape[0]
         self.n_samples = n
         self.point = _point_function(design)
-        rows = _cycle_row_function(design)
+        coefficients = _cycle_coefficient_function(design)
         nv = len(problem.vary)
         x = ca.MX.sym("x", nv)
         u = ca.MX.sym("u", n)
@@ -1326,11 +1352,11 @@ class CycleNLP:
             delta = np.diff(s)
             sd = ca.MX.sym(f"sd{k}", m + 1)
             acc = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * delta)
-            mapped = rows.map(m, "thread", CYCLE_THREADS)
+            mapped = coefficients.map(m, "thread", CYCLE_THREADS)
             design_cols = ca.repmat(dvec, 1, m)
             for ends, side, speed in ((s[:-1], "right", sd[:-1]), (s[1:], "left", sd[1:])):
                 derivs = [path(ends, order, side=side).T for order in (0, 1, 2)]
-                blocks.append(ca.vec(mapped(*derivs, design_cols, speed.T, acc.T)))
+                blocks.append(ca.vec(_cycle_rows(mapped(*derivs, design_cols), speed.T, acc.T)))
             moves.append(2.0 * ca.sum1(2.0 * delta / (sd[:-1] + sd[1:])))
             self.grids.append(s)
             speeds.append(sd)
