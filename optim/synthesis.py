@@ -917,9 +917,12 @@ SD_MIN = 1e-6
 CYCLE_THREADS = 2
 #: A TOPP row within this fraction of its limit counts as binding.
 BINDING_TOL = 1e-4
-#: IPOPT options of the cycle NLP (the objective is a time of about 0.4 s).
+#: IPOPT options of the cycle NLP (the objective is a time of about 0.4 s). An L-BFGS history
+#: of 12 pairs (IPOPT's default 6) takes the wu2017 co-design problem from 76 to 45 iterations;
+#: longer histories save a few more iterations but cost more in IPOPT's own back-solves.
 CYCLE_IPOPT_OPTIONS = {**IPOPT_OPTIONS, "ipopt.tol": 1e-8, "ipopt.max_iter": 500,
-                       "ipopt.hessian_approximation": "limited-memory"}
+                       "ipopt.hessian_approximation": "limited-memory",
+                       "ipopt.limited_memory_max_history": 12}
 
 
 def _cycle_fits(workspace: Cylinder, centre) -> str:
