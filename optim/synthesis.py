@@ -739,35 +739,16 @@ class KinematicNLP:
         stats.times["build"] = self.build_time
         with stats.timer("initial_guess"):
             w0 = self.initial_guess(start)
-        with stats.timer("solve"):
-            sol = self.solver(x0=w0, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
-        native = self.solver.stats()
-        stats.iterations = int(native.get("iter_count", 0))
-        status = from_ipopt(native.get("return_status", ""))
-        w = np.asarray(sol["x"]).ravel()
-        nv = len(problem.vary)
-        values = problem.full_values(w[:nv])
-        message = f"IPOPT: {native.get('return_status')} after {stats.iterations} iterations"
+        w, status, message = _solve_ipopt(
+            self, w0, stats, "kinematic synthesis",
+            f"no design within the bounds {problem.bounds} reaches the cylinder "
+            f"{problem.workspace.as_dict()} with inverse condition >= {problem.k_min} (locally, "
+            f"from {start})")
+        values = problem.full_values(w[:len(problem.vary)])
         result = SynthesisResult(status=status, message=message, stats=stats, problem=problem,
                                  values=values, start=start)
-        if not status.is_success:
-            if status is Status.INFEASIBLE:
-                raise InfeasibleError(f"kinematic synthesis is infeasible: {message}; no design "
-                                      f"within the bounds {problem.bounds} reaches the cylinder "
-                                      f"{problem.workspace.as_dict()} with inverse condition >= "
-                                      f"{problem.k_min} (locally, from {start})")
-            raise SolverError(f"kinematic synthesis failed: {message}", status=status)
         with stats.timer("check"):
-            try:
-                design = design_with(problem.design, values,
-                                     name=f"{problem.design.name}-synth")
-            except DesignError as err:
-                raise SolverError(f"IPOPT's point is not a valid design: {err}",
-                                  status=Status.NUMERICAL_ERROR) from None
-            ev = evaluate(design, self.poses, problem.k_min)
-            if not ev.feasible:
-                raise InfeasibleError(f"IPOPT reported {native.get('return_status')} but its "
-                                      f"design fails the numpy check on the NLP samples: {ev.worst}")
+            design, ev = _checked_design(problem, values, self.poses, "synth", message)
             g = _point_values(self.point, design, self.poses)
         result.design = design
         result.min_condition = ev.min_condition
@@ -814,6 +795,38 @@ def _check_start(problem, start: Mapping[str, float], poses: np.ndarray, *, comp
         raise InvalidInputError(f"start = {start}: some samples do not assemble there (the IK "
                                 "has no real solution); start from a design that reaches "
                                 "the whole cylinder, or at least assembles at every sample")
+
+
+def _solve_ipopt(nlp, w0: np.ndarray, stats: SolveStats, what: str, infeasible: str):
+    """Run ``nlp.solver`` from ``w0`` within its bounds; map IPOPT's status (``stats`` gets the
+    solve time and iterations). Raise :class:`InfeasibleError` (``what``, then ``infeasible``) or
+    :class:`SolverError` unless it succeeded; return ``(w, status, message)``."""
+    with stats.timer("solve"):
+        sol = nlp.solver(x0=w0, lbx=nlp.lbw, ubx=nlp.ubw, lbg=nlp.lbg, ubg=nlp.ubg)
+    native = nlp.solver.stats()
+    stats.iterations = int(native.get("iter_count", 0))
+    status = from_ipopt(native.get("return_status", ""))
+    message = f"IPOPT: {native.get('return_status')} after {stats.iterations} iterations"
+    if status is Status.INFEASIBLE:
+        raise InfeasibleError(f"{what} is infeasible: {message}; {infeasible}")
+    if not status.is_success:
+        raise SolverError(f"{what} failed: {message}", status=status)
+    return np.asarray(sol["x"]).ravel(), status, message
+
+
+def _checked_design(problem, values: Mapping[str, float], poses: np.ndarray, suffix: str,
+                    message: str) -> tuple[Design, DesignEvaluation]:
+    """The design at IPOPT's point, validated and judged on the NLP samples with numpy."""
+    try:
+        design = design_with(problem.design, values, name=f"{problem.design.name}-{suffix}")
+    except DesignError as err:
+        raise SolverError(f"IPOPT's point is not a valid design: {err}",
+                          status=Status.NUMERICAL_ERROR) from None
+    ev = evaluate(design, poses, problem.k_min)
+    if not ev.feasible:
+        raise InfeasibleError(f"{message}, but its design fails the numpy check on the NLP "
+                              f"samples: {ev.worst}")
+    return design, ev
 
 
 def latin_hypercube(bounds: Mapping[str, tuple[float, float]], n: int, seed: int) -> np.ndarray:
@@ -1443,34 +1456,16 @@ class CycleNLP:
         with stats.timer("initial_guess"):
             w0 = self.initial_guess(start)
         start_time = float(self.values(w0)[0])
-        with stats.timer("solve"):
-            sol = self.solver(x0=w0, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
-        native = self.solver.stats()
-        stats.iterations = int(native.get("iter_count", 0))
-        status = from_ipopt(native.get("return_status", ""))
-        w = np.asarray(sol["x"]).ravel()
+        w, status, message = _solve_ipopt(
+            self, w0, stats, "cycle synthesis",
+            f"no design within the bounds {problem.bounds} reaches the cylinder "
+            f"{problem.workspace.as_dict()} with inverse condition >= {problem.k_min} and follows "
+            f"the cycles (locally, from {start})")
         values = problem.full_values(w[:len(problem.vary)])
-        message = f"IPOPT: {native.get('return_status')} after {stats.iterations} iterations"
         result = CycleResult(status=status, message=message, stats=stats, problem=problem,
                              values=values, start=start, start_cycle_time=start_time)
-        if not status.is_success:
-            if status is Status.INFEASIBLE:
-                raise InfeasibleError(f"cycle synthesis is infeasible: {message}; no design "
-                                      f"within the bounds {problem.bounds} reaches the cylinder "
-                                      f"{problem.workspace.as_dict()} with inverse condition >= "
-                                      f"{problem.k_min} and follows the cycles (locally, from "
-                                      f"{start})")
-            raise SolverError(f"cycle synthesis failed: {message}", status=status)
         with stats.timer("check"):
-            try:
-                design = design_with(problem.design, values, name=f"{problem.design.name}-cycle")
-            except DesignError as err:
-                raise SolverError(f"IPOPT's point is not a valid design: {err}",
-                                  status=Status.NUMERICAL_ERROR) from None
-            ev = evaluate(design, self.poses, problem.k_min)
-            if not ev.feasible:
-                raise InfeasibleError(f"IPOPT reported {native.get('return_status')} but its "
-                                      f"design fails the numpy check on the NLP samples: {ev.worst}")
+            design, ev = _checked_design(problem, values, self.poses, "cycle", message)
             out = self.values(w)
             g = np.asarray(out[1]).ravel()
             margins = _point_values(self.point, design, self.poses)
