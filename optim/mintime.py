@@ -102,7 +102,7 @@ from .status import (
     Status,
     from_ipopt,
 )
-from .topp import Limits, ToppResult, TrajectorySamples, topp
+from .topp import Limits, ToppResult, TrajectorySamples, sample_times, topp
 from .verify import VERIFY_DENSITY, VERIFY_TOL, sample_grid
 
 __all__ = [
@@ -452,13 +452,7 @@ class MinTimeResult(SolveResult):
         ``sdd`` its tangential acceleration :math:`v\cdot a/|v|` (m/s², 0 at rest).
         """
         if times is None:
-            r = float(rate)
-            if not (math.isfinite(r) and r > 0.0):
-                raise InvalidInputError(f"rate = {rate!r} Hz: must be finite and > 0")
-            n = math.floor(self.duration * r + 1e-9) + 1
-            times = np.arange(n) / r
-            if times[-1] < self.duration:
-                times = np.append(times, self.duration)
+            times = sample_times(self.duration, rate)
         tt = np.atleast_1d(np.asarray(times, dtype=float))
         q, qd, qdd, _ = self.state(tt)
         tau = np.asarray(self.dynamics.inverse_dynamics(q, qd, qdd))

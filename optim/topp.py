@@ -522,6 +522,15 @@ def _raise_infeasible(cons: PathConstraints, profile: _Profile | None, joint_pat
 # --- result ----------------------------------------------------------------------------------
 
 
+def sample_times(duration: float, rate: float) -> np.ndarray:
+    """Times ``0, 1/rate, 2/rate, ...`` (s) up to ``duration``, which is always the last one."""
+    r = float(rate)
+    if not (math.isfinite(r) and r > 0.0):
+        raise InvalidInputError(f"rate = {rate!r} Hz: must be finite and > 0")
+    times = np.arange(math.floor(duration * r + 1e-9) + 1) / r
+    return np.append(times, duration) if times[-1] < duration else times
+
+
 @dataclass(frozen=True)
 class TrajectorySamples:
     """A trajectory sampled at times ``t`` (n,): path and joint quantities, each (n,) or (n, 5).
@@ -609,13 +618,7 @@ class ToppResult(SolveResult):
     def sample(self, rate: float = 1000.0, *, times=None) -> TrajectorySamples:
         """Samples at ``rate`` Hz from 0 to the duration (end included), or at given ``times``."""
         if times is None:
-            r = float(rate)
-            if not (math.isfinite(r) and r > 0.0):
-                raise InvalidInputError(f"rate = {rate!r} Hz: must be finite and > 0")
-            n = math.floor(self.duration * r + 1e-9) + 1
-            times = np.arange(n) / r
-            if times[-1] < self.duration:
-                times = np.append(times, self.duration)
+            times = sample_times(self.duration, rate)
         s, sd, sdd = self.path_state(times)
         q, dq, ddq = self.joint_path.evaluate(s)
         qd = dq * sd[:, None]
