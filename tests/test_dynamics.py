@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import random_states
 
 from hybrid5.kinematics import (
     Design,
@@ -39,19 +40,6 @@ def dyn(robot):
 @pytest.fixture(scope="module")
 def dyn_simplified(robot):
     return Dynamics(robot, variant="simplified", jit=False)
-
-
-def random_states(robot, n, seed=RNG_SEED):
-    """Reachable joints with random rates and accelerations (rad, rad/s, rad/s²)."""
-    rng = np.random.default_rng(seed)
-    poses = np.column_stack([
-        rng.uniform(-0.25, 0.25, 4 * n), rng.uniform(-0.25, 0.25, 4 * n),
-        rng.uniform(-1.05, -0.75, 4 * n), rng.uniform(-1.5, 1.5, 4 * n),
-        rng.uniform(-np.pi, np.pi, 4 * n)])
-    q = robot.ik(poses)
-    q = q[~np.isnan(q).any(axis=1)][:n]
-    assert q.shape == (n, 5)
-    return q, rng.normal(0, 2.0, (n, 5)), rng.normal(0, 20.0, (n, 5))
 
 
 # --- the second formulation -----------------------------------------------------------------------
@@ -171,7 +159,7 @@ def test_rest_symmetric_static_balance(robot, dyn):
 @pytest.mark.parametrize("variant", ["exact", "simplified"])
 def test_two_formulations_agree(robot, dyn, dyn_simplified, variant):
     """Lagrange (CasADi) and virtual work (numpy) agree to 1e-9 relative on 400 random states."""
-    q, qd, qdd = random_states(robot, 400)
+    q, qd, qdd = random_states(robot, 400, RNG_SEED)
     if variant == "exact":
         ours, weights = dyn, {}
     else:

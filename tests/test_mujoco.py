@@ -16,6 +16,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from helpers import random_states
 
 from hybrid5.kinematics import Design, InvalidInputError, Robot
 from hybrid5.kinematics.dynamics import Dynamics
@@ -44,17 +45,6 @@ def mj(design):
     return MujocoModel(design)
 
 
-def random_states(robot, n, seed=SEED):
-    rng = np.random.default_rng(seed)
-    poses = np.column_stack([
-        rng.uniform(-0.25, 0.25, 4 * n), rng.uniform(-0.25, 0.25, 4 * n),
-        rng.uniform(-1.05, -0.75, 4 * n), rng.uniform(-1.5, 1.5, 4 * n),
-        rng.uniform(-np.pi, np.pi, 4 * n)])
-    q = robot.ik(poses)
-    q = q[~np.isnan(q).any(axis=1)][:n]
-    return q, rng.normal(0, 2.0, (n, 5)), rng.normal(0, 20.0, (n, 5))
-
-
 @pytest.mark.parametrize("lengths", [{}, {"L2": 0.8, "r": 0.04}])
 def test_model_compiles_assembled(design, lengths):
     d = design.with_geometry(**lengths) if lengths else design
@@ -74,7 +64,7 @@ def test_model_compiles_assembled(design, lengths):
 
 def test_state_map_is_consistent(robot, mj):
     """Mapped states satisfy MuJoCo's loop constraints and put every point where ours are."""
-    q, qd, qdd = random_states(robot, 30)
+    q, qd, qdd = random_states(robot, 30, SEED)
     st = mj.state(q, qd, qdd)
     m, data = mj.model, mujoco.MjData(mj.model)
     points = robot.points(q)
