@@ -11,7 +11,7 @@ The cycle benchmark varies R-r, L1, L2 and the delta gear ratio within ``CYCLE_B
 region around wu2017 and the optimum, so that a coarse grid holds feasible designs), solves the
 cycle NLP with IPOPT from wu2017, then times every design of a POINTS^4 grid with the verified
 TOPP on Dask, and prints the optimum, the sweep's best, the verified recomputation and the
-binding limits.
+binding limits. Module imports are warmed first in this process and in both workers.
 """
 
 from __future__ import annotations
@@ -47,14 +47,26 @@ def main(points: int = 32) -> None:
 CYCLE_BOUNDS = {"R-r": (0.05, 0.30), "L1": (0.20, 0.50), "L2": (0.50, 0.90), "gear": (10.0, 80.0)}
 
 
+def _warm_up() -> None:
+    """Import what the timed work imports lazily (toppra loads matplotlib.pyplot, ~1 s), so that
+    neither side is charged for module loading."""
+    import toppra.algorithm  # noqa: F401
+
+
 def cycle(points: int = 6) -> None:
     import json
+
+    from distributed import LocalCluster
 
     from hybrid5.studies.synthesis import _clean
 
     config = study.CycleStudyConfig(bounds=CYCLE_BOUNDS, points=points)
-    with tempfile.TemporaryDirectory() as tmp:
-        result = study.run_cycle_study(config, Path(tmp), n_workers=2)
+    _warm_up()
+    with tempfile.TemporaryDirectory() as tmp, \
+            LocalCluster(n_workers=2, threads_per_worker=1) as cluster, dask_client(
+                cluster.scheduler_address) as client:
+        client.run(_warm_up)
+        result = study.run_cycle_study(config, Path(tmp), scheduler=cluster.scheduler_address)
     s = _clean(result["summary"])
     opt, check, sw = s["optimum"], s["check"], s["sweep"]
     print(f"IPOPT: {opt['cycle_time']:.6f} s (NLP, {s['first_solve']['iterations']} iterations, "

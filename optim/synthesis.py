@@ -182,7 +182,7 @@ class Cylinder:
     def z_bottom(self) -> float:
         return self.z_top - self.height
 
-    def samples(self, level: int = 1) -> np.ndarray:
+    def samples(self, level: int = 1, *, sector: float = 360.0) -> np.ndarray:
         r"""Tool poses sampling the cylinder, boundary and interior, shape (N, 5).
 
         ``6·4·level`` azimuths (so every multiple of 60°, the directions toward and between the
@@ -191,11 +191,20 @@ class Cylinder:
         bottom to the top face; :math:`\alpha = \beta = 0`. Level ``n`` has every spacing
         ``n`` times finer than level 1 (and contains level 1's points), so level 4 is a 4x
         denser sampling in each direction (N = 245 at level 1, 13 073 at level 4).
+
+        ``sector`` (degrees, a multiple of 60 in (0, 360]) keeps the azimuths in
+        :math:`[0, \text{sector}]` only: the samples the NLPs impose their constraints on, by the
+        delta's symmetry (:func:`symmetric_samples`).
         """
         if isinstance(level, bool) or not isinstance(level, int) or level < 1:
             raise InvalidInputError(f"sampling level = {level!r}: expected an integer >= 1")
+        if sector not in (60.0, 120.0, 180.0, 240.0, 300.0, 360.0):
+            raise InvalidInputError(f"sector = {sector!r} deg: expected a multiple of 60 in "
+                                    "(0, 360]")
         n_az, n_ring, n_z = 24 * level, 2 * level, 4 * level + 1
-        az = np.arange(n_az) * (2.0 * math.pi / n_az)
+        # A full turn keeps n_az azimuths; a sector keeps both of its edges.
+        kept = n_az if sector == 360.0 else round(n_az * sector / 360.0) + 1
+        az = np.arange(kept) * (2.0 * math.pi / n_az)
         radii = self.radius * np.arange(1, n_ring + 1) / n_ring
         zs = np.linspace(self.z_bottom, self.z_top, n_z)
         rr, aa = np.meshgrid(radii, az, indexing="ij")
@@ -405,13 +414,11 @@ def _ik_on_geometry(tip, alpha, values: Mapping[str, Any], design: Design):
     return p, delta.arm_angles(p, values["R-r"], values["L1"], values["L2"])
 
 
-def _point_function(design: Design) -> ca.Function:
-    """CasADi function ``(tip (3), geo (4) = (R-r, L1, L2, L3), u, k) -> g (18)`` of one sample.
-
-    ``g[:12]`` are ``Robot``'s reachability margins (the swing margins are constant at
-    alpha = 0 and left out), ``g[12:]`` the characteristic-polynomial coefficients of
-    ``uI - G`` and ``G - k^2 u I`` (module docstring).
-    """
+def _point_expressions(design: Design):
+    """Symbols ``tip (3), geo (4) = (R-r, L1, L2, L3), u, k`` and, as SX, the 12 reachability
+    margins (arm by arm, as ``Robot``'s; the swing margins are constant at alpha = 0 and left
+    out) and the 6 characteristic-polynomial coefficients of ``uI - G`` and ``G - k^2 u I``
+    (module docstring) of one sample."""
     tip = ca.SX.sym("tip", 3)
     geo = ca.SX.sym("geo", 4)
     u = ca.SX.sym("u")
@@ -426,8 +433,48 @@ def _point_function(design: Design) -> ca.Function:
     gram = jac.T @ jac
     eye = ca.SX.eye(3)
     cond = _psd_coefficients(u * eye - gram, u) + _psd_coefficients(gram - k**2 * u * eye, u)
-    g = ca.vertcat(*margins[:N_MARGINS], *cond)
-    return ca.Function("synthesis_point", [tip, geo, u, k], [g], ["tip", "geo", "u", "k"], ["g"])
+    return (tip, geo, u, k), margins[:N_MARGINS], cond
+
+
+def _point_function(design: Design) -> ca.Function:
+    """CasADi function ``(tip (3), geo (4), u, k) -> g (18)`` of one sample: the 12 margins,
+    then the 6 conditioning coefficients of :func:`_point_expressions` (for the checks)."""
+    (tip, geo, u, k), margins, cond = _point_expressions(design)
+    return ca.Function("synthesis_point", [tip, geo, u, k], [ca.vertcat(*margins, *cond)],
+                       ["tip", "geo", "u", "k"], ["g"])
+
+
+def _nlp_point_functions(design: Design) -> tuple[ca.Function, ca.Function]:
+    """The NLPs' two per-sample functions: ``(tip, geo) -> arm 1's 4 margins`` and
+    ``(tip, geo, u, k) -> 6 conditioning coefficients`` (see :func:`symmetric_samples`)."""
+    (tip, geo, u, k), margins, cond = _point_expressions(design)
+    arm1 = ca.Function("synthesis_arm1", [tip, geo], [ca.vertcat(*margins[:4])],
+                       ["tip", "geo"], ["g"])
+    conditioning = ca.Function("synthesis_condition", [tip, geo, u, k], [ca.vertcat(*cond)],
+                               ["tip", "geo", "u", "k"], ["g"])
+    return arm1, conditioning
+
+
+def symmetric_samples(workspace: Cylinder, level: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    r"""The samples of ``workspace.samples(level)`` that carry the NLPs' constraints.
+
+    The delta is symmetric under the dihedral group :math:`D_3` (three identical arms at
+    :math:`\varphi_i = 0°, 120°, 240°`; reflection in each arm's plane), and so is the
+    sampling (azimuths every :math:`15°/\text{level}`). Arm :math:`i`'s margins at a point
+    are arm 1's at the point turned by :math:`-\varphi_i`, and arm 1's are even in :math:`y`
+    (its drive angle depends on :math:`x`, :math:`y^2`, :math:`z`; its cone margin on
+    :math:`|y|`), so arm 1's four margins on the azimuths :math:`[0°, 180°]` are all twelve
+    margins on every sample. The singular values of :math:`J_p` are invariant under the whole
+    group (:math:`J_p` of the image is :math:`J_p` turned or reflected, rows permuted), so the
+    conditioning needs the wedge :math:`[0°, 60°]` only. The reduction is exact; every optimum
+    is still checked with numpy on every sample and on the dense sampling.
+
+    Returns
+    -------
+    reach, conditioning : (N, 5) arrays
+        135 and 55 poses at level 1 (of 245).
+    """
+    return workspace.samples(level, sector=180.0), workspace.samples(level, sector=60.0)
 
 
 # --- numpy evaluation with the verified Robot API -----------------------------------------------
@@ -625,22 +672,27 @@ class SynthesisResult(SolveResult):
                 "problem": self.problem.as_dict() if self.problem else None}
 
 
-def _kinematic_block(point: ca.Function, poses: np.ndarray, values: Mapping[str, Any], u, k,
+def _kinematic_block(workspace: Cylinder, level: int, values: Mapping[str, Any], u, k,
                      design: Design) -> tuple[Any, list[float], list[float]]:
     """The kinematic constraints ``g`` (MX) with their bounds, for symbolic design values.
 
-    Per sample, the 18 values of :func:`_point_function` >= ``MARGIN_SAFETY``; then
-    ``R - r + L1 cos(theta) >= OFFSET_CLEARANCE`` at both drive limits (what ``Design``
-    requires of the virtual elbows).
+    Arm 1's 4 margins on the reach samples of :func:`symmetric_samples` and the 6 conditioning
+    coefficients (one ``u`` each, in ``u``) on its conditioning samples, all >=
+    ``MARGIN_SAFETY``; then ``R - r + L1 cos(theta) >= OFFSET_CLEARANCE`` at both drive limits
+    (what ``Design`` requires of the virtual elbows).
     """
-    n = poses.shape[0]
+    arm1, conditioning = _nlp_point_functions(design)
+    reach, cond = symmetric_samples(workspace, level)
     geo = ca.vertcat(values["R-r"], values["L1"], values["L2"], values["L3"])
-    per_point = point.map(n)(poses[:, :3].T, ca.repmat(geo, 1, n), ca.vec(u).T, k)
+    margins = arm1.map(reach.shape[0])(reach[:, :3].T, ca.repmat(geo, 1, reach.shape[0]))
+    coefficients = conditioning.map(cond.shape[0])(cond[:, :3].T, ca.repmat(geo, 1, cond.shape[0]),
+                                                   ca.vec(u).T, k)
     lim = design.limits
     extra = [values["R-r"] + values["L1"] * math.cos(t) for t in (lim.theta_min, lim.theta_max)]
-    lbg = [MARGIN_SAFETY] * (18 * n) + [OFFSET_CLEARANCE] * 2
-    ubg = [math.inf] * (18 * n + 2)
-    return ca.vertcat(ca.vec(per_point), *extra), lbg, ubg
+    n_rows = 4 * reach.shape[0] + N_CONDITION * cond.shape[0]
+    lbg = [MARGIN_SAFETY] * n_rows + [OFFSET_CLEARANCE] * 2
+    ubg = [math.inf] * (n_rows + 2)
+    return ca.vertcat(ca.vec(margins), ca.vec(coefficients), *extra), lbg, ubg
 
 
 def _condition_guess(design: Design, values: Mapping[str, float], poses: np.ndarray,
@@ -662,13 +714,51 @@ def _condition_guess(design: Design, values: Mapping[str, float], poses: np.ndar
     return u0, k0
 
 
+class _DesignVector:
+    """The varied design values as the NLP's first variables, each divided by its bound width.
+
+    IPOPT's L-BFGS Hessian starts from a multiple of the identity, so variables of very
+    different sizes (a gear ratio of ~50 beside lengths of ~0.3 m) cost it iterations: the
+    benchmark's cycle problem takes 42 iterations unscaled and 27 scaled (docs/synthesis.md).
+
+    Attributes
+    ----------
+    x : casadi.MX
+        The scaled variables, in the order of ``problem.vary``.
+    values : dict of str to float or MX
+        Every design variable: the base design's value, or ``width * x[i]`` when varied.
+    lower, upper : (n,) arrays
+        The bounds of ``x``.
+    """
+
+    def __init__(self, problem):
+        self.names = problem.vary
+        lo = np.array([problem.bounds[nm][0] for nm in self.names])
+        hi = np.array([problem.bounds[nm][1] for nm in self.names])
+        self.width = hi - lo
+        self.lower, self.upper = lo / self.width, hi / self.width
+        self.x = ca.MX.sym("x", len(self.names))
+        self.values = problem.base_values
+        self.values.update({nm: self.width[i] * self.x[i] for i, nm in enumerate(self.names)})
+
+    def scaled(self, full: Mapping[str, float]) -> np.ndarray:
+        """``x`` for design values (every varied name must be in ``full``)."""
+        return np.array([full[nm] for nm in self.names]) / self.width
+
+    def unscaled(self, w: np.ndarray) -> np.ndarray:
+        """The varied values (in ``problem.vary`` order) from a decision vector ``w``."""
+        return w[:len(self.names)] * self.width
+
+
 class KinematicNLP:
     """The CasADi/IPOPT transcription of a :class:`KinematicProblem`, built once.
 
     Decision vector ``w = (x, u_1 .. u_N[, k])``: the varied design values (order of
-    ``problem.vary``), one auxiliary ``u`` per sample (module docstring) and, for the
-    conditioning objective, the smallest inverse condition number ``k``. Constraints per sample:
-    12 reachability margins >= 0 and 6 characteristic-polynomial coefficients >= 0; plus
+    ``problem.vary``), one auxiliary ``u`` per conditioning sample (module docstring) and, for
+    the conditioning objective, the smallest inverse condition number ``k``. Constraints, on the
+    samples of :func:`symmetric_samples` (equivalent to all 12 margins and 6 coefficients on
+    every sample): arm 1's 4 reachability margins >= 0 on the half turn, the 6
+    characteristic-polynomial coefficients >= 0 on the 60° wedge; plus
     ``R - r + L1 cos(theta) >= OFFSET_CLEARANCE`` at both drive limits (what ``Design``
     requires) and, for the conditioning objective, ``L1 + L2 = total_length``.
     """
@@ -676,18 +766,17 @@ class KinematicNLP:
     def __init__(self, problem: KinematicProblem, *, level: int = 1):
         start = time.perf_counter()
         self.problem = problem
+        self.level = level
         self.poses = problem.workspace.samples(level)
-        n = self.poses.shape[0]
-        self.n_samples = n
+        self.condition_poses = symmetric_samples(problem.workspace, level)[1]
+        n = self.condition_poses.shape[0]
         self.point = _point_function(problem.design)
-        nv = len(problem.vary)
-        x = ca.MX.sym("x", nv)
+        self.design_vector = dv = _DesignVector(problem)
+        x, values = dv.x, dv.values
         u = ca.MX.sym("u", n)
         conditioning = problem.objective == "conditioning"
         k = ca.MX.sym("k") if conditioning else problem.k_min
-        values = problem.base_values
-        values.update({name: x[i] for i, name in enumerate(problem.vary)})
-        g, lbg, ubg = _kinematic_block(self.point, self.poses, values, u, k, problem.design)
+        g, lbg, ubg = _kinematic_block(problem.workspace, level, values, u, k, problem.design)
         extra = []
         if conditioning:
             extra.append(values["L1"] + values["L2"])
@@ -700,10 +789,8 @@ class KinematicNLP:
             w = ca.vertcat(x, u)
         g = ca.vertcat(g, *extra)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
-        lo = [problem.bounds[nm][0] for nm in problem.vary]
-        hi = [problem.bounds[nm][1] for nm in problem.vary]
-        self.lbw = np.array(lo + [1e-6] * n + ([0.0] if conditioning else []))
-        self.ubw = np.array(hi + [math.inf] * n + ([1.0] if conditioning else []))
+        self.lbw = np.concatenate([dv.lower, np.full(n, 1e-6), [0.0] if conditioning else []])
+        self.ubw = np.concatenate([dv.upper, np.full(n, np.inf), [1.0] if conditioning else []])
         self.solver = ca.nlpsol("kinematic_synthesis", "ipopt",
                                 {"x": w, "f": objective, "g": g}, IPOPT_OPTIONS)
         self.build_time = time.perf_counter() - start
@@ -715,8 +802,8 @@ class KinematicNLP:
         problem = self.problem
         full = problem.base_values
         full.update(start)
-        x0 = np.array([full[nm] for nm in problem.vary])
-        u0, k0 = _condition_guess(problem.design, full, self.poses, problem.k_min)
+        x0 = self.design_vector.scaled(full)
+        u0, k0 = _condition_guess(problem.design, full, self.condition_poses, problem.k_min)
         tail = [min(max(k0, 0.0), 1.0)] if problem.objective == "conditioning" else []
         return np.concatenate([x0, u0, tail])
 
@@ -744,7 +831,7 @@ class KinematicNLP:
             f"no design within the bounds {problem.bounds} reaches the cylinder "
             f"{problem.workspace.as_dict()} with inverse condition >= {problem.k_min} (locally, "
             f"from {start})")
-        values = problem.full_values(w[:len(problem.vary)])
+        values = problem.full_values(self.design_vector.unscaled(w))
         result = SynthesisResult(status=status, message=message, stats=stats, problem=problem,
                                  values=values, start=start)
         with stats.timer("check"):
@@ -1129,6 +1216,27 @@ def _cycle_rows(coefficients, sd, a):
                       c[3] * ca.repmat(sd, 5, 1))
 
 
+def _one_sided_samples(path, s: np.ndarray) -> tuple[list[np.ndarray], list[int], list[int]]:
+    """Path samples ``X, X', X''`` (each ``(5, n)``) at which the cycle NLP evaluates its
+    coefficients, and the columns of the right-sided samples at ``s[:-1]`` and the left-sided at
+    ``s[1:]`` (one per interval).
+
+    Every gridpoint is sampled once (right-sided, the last one left-sided), plus once more
+    left-sided where the one-sided derivatives differ (a breakpoint where ``X''`` jumps):
+    elsewhere both sides are the same numbers, so evaluating them once halves the work
+    without changing the NLP.
+    """
+    n = s.shape[0]
+    right = [path(s[:-1], order, side="right") for order in (0, 1, 2)]
+    left = [path(s[1:], order, side="left") for order in (0, 1, 2)]
+    # left[.][j] is at gridpoint j + 1; compare it with right[.][j + 1] at the interior points.
+    differs = np.flatnonzero(np.any([(r[1:] != lft[:-1]).any(axis=1)
+                                     for r, lft in zip(right, left, strict=True)], axis=0)) + 1
+    samples = [np.vstack([r, lft[-1:], lft[differs - 1]]).T for r, lft in zip(right, left, strict=True)]
+    extra = {j: n + i for i, j in enumerate(differs)}
+    return samples, list(range(n - 1)), [extra.get(j, j) for j in range(1, n)]
+
+
 def _cycle_row_function(design: Design) -> ca.Function:
     r"""CasADi ``(X, X', X'' (5 each), design (5), sd, a) -> rows (10)`` at one gridpoint:
     :func:`_cycle_rows` of :func:`_cycle_coefficient_function` (for the checks; the NLP maps the
@@ -1326,7 +1434,7 @@ class CycleNLP:
     r"""The CasADi/IPOPT transcription of a :class:`CycleProblem`, built once.
 
     Decision vector ``w = (x, u_1 .. u_n, sd^1, ..., sd^m)``: the varied design values, the
-    kinematic problem's auxiliary ``u`` per workspace sample, and the path speed
+    kinematic problem's auxiliary ``u`` per conditioning sample, and the path speed
     :math:`\dot s_i` at every gridpoint of each centre's grid (0 at both ends: rest to rest).
     With :math:`b_i = \dot s_i^2` and :math:`a_i = (b_{i+1} - b_i)/(2\Delta_i)` (constant
     :math:`\ddot s` on interval :math:`i`; Verscheure et al. 2009, "Time-optimal path tracking
@@ -1347,17 +1455,14 @@ class CycleNLP:
         self.problem = problem
         design = problem.design
         self.poses = problem.workspace.samples(1)
-        n = self.poses.shape[0]
-        self.n_samples = n
+        self.condition_poses = symmetric_samples(problem.workspace, 1)[1]
+        n = self.condition_poses.shape[0]
         self.point = _point_function(design)
         coefficients = _cycle_coefficient_function(design)
-        nv = len(problem.vary)
-        x = ca.MX.sym("x", nv)
+        self.design_vector = dv = _DesignVector(problem)
+        x, values = dv.x, dv.values
         u = ca.MX.sym("u", n)
-        values = problem.base_values
-        values.update({name: x[i] for i, name in enumerate(problem.vary)})
-        g_kin, lbg, ubg = _kinematic_block(self.point, self.poses, values, u, problem.k_min,
-                                           design)
+        g_kin, lbg, ubg = _kinematic_block(problem.workspace, 1, values, u, problem.k_min, design)
         self.n_kinematic = len(lbg)
         dvec = ca.vertcat(*(values[nm] for nm in DESIGN_PATH_VALUES))
         self.paths = problem.tool_paths()
@@ -1368,11 +1473,12 @@ class CycleNLP:
             delta = np.diff(s)
             sd = ca.MX.sym(f"sd{k}", m + 1)
             acc = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * delta)
-            mapped = coefficients.map(m, "thread", CYCLE_THREADS)
-            design_cols = ca.repmat(dvec, 1, m)
-            for ends, side, speed in ((s[:-1], "right", sd[:-1]), (s[1:], "left", sd[1:])):
-                derivs = [path(ends, order, side=side).T for order in (0, 1, 2)]
-                blocks.append(ca.vec(_cycle_rows(mapped(*derivs, design_cols), speed.T, acc.T)))
+            samples, right, left = _one_sided_samples(path, s)
+            n_eval = samples[0].shape[1]
+            mapped = coefficients.map(n_eval, "thread", CYCLE_THREADS)
+            coeffs = mapped(*samples, ca.repmat(dvec, 1, n_eval))
+            for cols, speed in ((right, sd[:-1]), (left, sd[1:])):
+                blocks.append(ca.vec(_cycle_rows(coeffs[:, cols], speed.T, acc.T)))
             moves.append(2.0 * ca.sum1(2.0 * delta / (sd[:-1] + sd[1:])))
             self.grids.append(s)
             speeds.append(sd)
@@ -1387,14 +1493,12 @@ class CycleNLP:
         g = ca.vertcat(g_kin, *blocks)
         objective = sum(moves) / len(moves)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
-        lo = [problem.bounds[nm][0] for nm in problem.vary]
-        hi = [problem.bounds[nm][1] for nm in problem.vary]
         sd_lo = np.concatenate([np.r_[0.0, np.full(s.shape[0] - 2, SD_MIN), 0.0]
                                 for s in self.grids])
         sd_hi = np.concatenate([np.r_[0.0, np.full(s.shape[0] - 2, np.inf), 0.0]
                                 for s in self.grids])
-        self.lbw = np.concatenate([lo, np.full(n, 1e-6), sd_lo])
-        self.ubw = np.concatenate([hi, np.full(n, np.inf), sd_hi])
+        self.lbw = np.concatenate([dv.lower, np.full(n, 1e-6), sd_lo])
+        self.ubw = np.concatenate([dv.upper, np.full(n, np.inf), sd_hi])
         self.values = ca.Function("cycle_values", [w], [objective, g, *moves])
         self.solver = ca.nlpsol("cycle_synthesis", "ipopt", {"x": w, "f": objective, "g": g},
                                 CYCLE_IPOPT_OPTIONS)
@@ -1407,14 +1511,14 @@ class CycleNLP:
         problem = self.problem
         full = problem.base_values
         full.update(start)
-        x0 = np.array([full[nm] for nm in problem.vary])
-        u0, _ = _condition_guess(problem.design, full, self.poses, problem.k_min)
+        x0 = self.design_vector.scaled(full)
+        u0, _ = _condition_guess(problem.design, full, self.condition_poses, problem.k_min)
         sds = [_guess_profile(full, problem, path, s) for path, s in zip(self.paths, self.grids,
                                                                           strict=True)]
         return np.concatenate([x0, u0, *sds])
 
     def _split(self, w: np.ndarray) -> list[np.ndarray]:
-        out, i = [], len(self.problem.vary) + self.n_samples
+        out, i = [], len(self.problem.vary) + self.condition_poses.shape[0]
         for s in self.grids:
             out.append(w[i:i + s.shape[0]])
             i += s.shape[0]
@@ -1461,7 +1565,7 @@ class CycleNLP:
             f"no design within the bounds {problem.bounds} reaches the cylinder "
             f"{problem.workspace.as_dict()} with inverse condition >= {problem.k_min} and follows "
             f"the cycles (locally, from {start})")
-        values = problem.full_values(w[:len(problem.vary)])
+        values = problem.full_values(self.design_vector.unscaled(w))
         result = CycleResult(status=status, message=message, stats=stats, problem=problem,
                              values=values, start=start, start_cycle_time=start_time)
         with stats.timer("check"):

@@ -100,6 +100,60 @@ def test_point_margins_equal_the_robot_margins():
     np.testing.assert_allclose(g[:, :sy.N_MARGINS], reference[:, :sy.N_MARGINS], rtol=0, atol=1e-14)
 
 
+def _dihedral_images(poses: np.ndarray) -> list[np.ndarray]:
+    """The sample positions turned by -120 deg·i (i = 0, 1, 2), then mirrored to y >= 0."""
+    out = []
+    for i in range(3):
+        a = -2.0 * math.pi * i / 3.0
+        x = math.cos(a) * poses[:, 0] - math.sin(a) * poses[:, 1]
+        y = math.sin(a) * poses[:, 0] + math.cos(a) * poses[:, 1]
+        out.append(np.column_stack([x, np.abs(y), poses[:, 2]]))
+    return out
+
+
+def _match(points: np.ndarray, among: np.ndarray) -> np.ndarray:
+    """Index in ``among`` of each of ``points`` (positions), asserting an exact-to-rounding hit."""
+    dist = np.linalg.norm(points[:, None, :] - among[None, :, :3], axis=2)
+    index = np.argmin(dist, axis=1)
+    assert dist[np.arange(len(points)), index].max() < 1e-12
+    return index
+
+
+@pytest.mark.parametrize("level", [1, 2])
+def test_symmetric_samples_carry_every_constraint(level):
+    """Arm i's four margins at every sample are arm 1's at the sample turned by -phi_i (and
+    mirrored) in the half turn; the six conditioning coefficients at every sample are those at
+    its image in the 60 deg wedge: the NLPs' reduced constraint set is the full one."""
+    design = sy.design_with(WU, {"R-r": 0.12, "L1": 0.3, "L2": 0.65, "L3": 0.2})
+    g = design.geometry
+    geo = np.array([g.delta_offset, g.L1, g.L2, g.L3])
+    poses = CYLINDER.samples(level)
+    full = sy._point_values(sy._point_function(design), design, poses)
+    assert (full[:, :sy.N_MARGINS] < 0).any() and (full[:, :sy.N_MARGINS] > 0).any()
+    reach, cond = sy.symmetric_samples(CYLINDER, level)
+    n_z, n_ring = 4 * level + 1, 2 * level  # half turn: 12·level + 1 azimuths, wedge 4·level + 1
+    assert reach.shape[0] == n_z * (1 + n_ring * (12 * level + 1))
+    assert cond.shape[0] == n_z * (1 + n_ring * (4 * level + 1))
+    arm1, conditioning = sy._nlp_point_functions(design)
+    margins = np.asarray(arm1.map(len(reach))(reach[:, :3].T, np.tile(geo[:, None], len(reach)))).T
+    for i, image in enumerate(_dihedral_images(poses)):
+        np.testing.assert_allclose(full[:, 4 * i:4 * i + 4], margins[_match(image, reach)],
+                                   rtol=0, atol=1e-12)
+    u, k = 1.7, 0.35
+    coefficients = np.asarray(conditioning.map(len(cond))(
+        cond[:, :3].T, np.tile(geo[:, None], len(cond)), u, k)).T
+    reference = np.asarray(sy._point_function(design).map(len(poses))(
+        poses[:, :3].T, np.tile(geo[:, None], len(poses)), u, k)).T[:, sy.N_MARGINS:]
+    images = _dihedral_images(poses)
+    # into the wedge [0, 60] deg: of the three turned-and-mirrored images one lies in it
+    wedge = np.empty((len(poses), 3))
+    for image in images:
+        az = np.degrees(np.arctan2(image[:, 1], image[:, 0]))
+        inside = (az >= -1e-9) & (az <= 60.0 + 1e-9)
+        wedge[inside] = image[inside]
+    np.testing.assert_allclose(reference, coefficients[_match(wedge, cond)], rtol=1e-9, atol=1e-12)
+
+
 def test_characteristic_polynomial_test_is_the_condition_bound():
     """All six coefficients >= 0 exactly when sigma_max^2 <= u and sigma_min^2 >= k^2 u, with the
     singular values from LAPACK, on and off the robot's axis (repeated singular values)."""
@@ -263,9 +317,13 @@ def test_initial_guess_at_a_start_violating_limits(problem):
     start = {"R-r": 0.1, "L1": 0.3, "L2": 0.7}
     assert sy._n_unassembled(problem, start, poses) == 0
     assert sy.evaluate_values(problem, start, poses).n_unreachable > 0
-    w0 = sy.KinematicNLP(problem).initial_guess(start)
+    nlp = sy.KinematicNLP(problem)
+    w0 = nlp.initial_guess(start)
     assert np.isfinite(w0).all()
-    np.testing.assert_array_equal(w0[:3], [0.1, 0.3, 0.7])
+    np.testing.assert_allclose(nlp.design_vector.unscaled(w0), [0.1, 0.3, 0.7], rtol=1e-15)
+    np.testing.assert_allclose(w0[:3] * [0.29, 0.7, 1.3], [0.1, 0.3, 0.7], rtol=1e-15)  # widths
+    poses = nlp.condition_poses
+    assert sy.evaluate_values(problem, start, poses).n_unreachable > 0
     robot = Robot(sy.design_with(WU, start))
     joints = robot.ik(poses)
     ok = np.isfinite(joints).all(axis=1)
@@ -323,6 +381,23 @@ def test_cycle_rows_are_the_verified_topp_rows():
         X = [path(s, k, side=side).T for k in (0, 1, 2)]
         got = np.asarray(rows(*X, dvec, sd, acc)).T
         np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
+
+
+def test_one_sided_samples_are_the_path_at_both_ends_of_each_interval():
+    """The cycle NLP samples each gridpoint once, twice only where the one-sided derivatives
+    differ, and its columns give exactly the right-sided path at s_i and the left-sided at
+    s_{i+1}."""
+    from hybrid5.optim.paths import standard_cycle
+    from hybrid5.optim.topp import make_grid
+
+    path = standard_cycle(SMALL_CENTRE[0])
+    s = make_grid(path, 60)
+    samples, right, left = sy._one_sided_samples(path, s)
+    for order, columns in enumerate(samples):
+        np.testing.assert_array_equal(columns[:, right].T, path(s[:-1], order, side="right"))
+        np.testing.assert_array_equal(columns[:, left].T, path(s[1:], order, side="left"))
+    interior = np.isin(s[1:-1], path.breakpoints)
+    assert s.size < samples[0].shape[1] <= s.size + interior.sum()
 
 
 def test_cycle_problem_bad_input():
