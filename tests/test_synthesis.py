@@ -129,7 +129,8 @@ def test_symmetric_samples_carry_every_constraint(level):
     geo = np.array([g.delta_offset, g.L1, g.L2, g.L3])
     poses = CYLINDER.samples(level)
     full = sy._point_values(sy._point_function(design), design, poses)
-    assert (full[:, :sy.N_MARGINS] < 0).any() and (full[:, :sy.N_MARGINS] > 0).any()
+    assert (full[:, :sy.N_MARGINS] < 0).any()
+    assert (full[:, :sy.N_MARGINS] > 0).any()
     reach, cond = sy.symmetric_samples(CYLINDER, level)
     n_z, n_ring = 4 * level + 1, 2 * level  # half turn: 12·level + 1 azimuths, wedge 4·level + 1
     assert reach.shape[0] == n_z * (1 + n_ring * (12 * level + 1))
