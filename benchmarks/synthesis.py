@@ -1,21 +1,26 @@
-"""Benchmark: IPOPT kinematic synthesis against the brute-force sweep on Dask (wu2017, cylinder
-radius 0.3 m, height 0.2 m, top z = -0.70 m, k_min = 0.3, varying R-r, L1, L2).
+"""Benchmark: IPOPT synthesis against brute-force sweeps on Dask (wu2017, cylinder radius 0.3 m,
+height 0.2 m, top z = -0.70 m, k_min = 0.3).
 
-Prints the IPOPT time (NLP build + solve), the sweep's CPU and wall time, both optima and the
+Prints the IPOPT time (NLP build + solve), the sweeps' CPU and wall time, the optima and the
 ratios. The machine's 2 cores are shared, so the numbers are noisy.
 
-    python benchmarks/synthesis.py [POINTS]   # sweep values per variable, default 32
-    python benchmarks/synthesis.py cycle [POINTS]   # the cycle problem, default 6
+    python benchmarks/synthesis.py [POINTS]        # kinematic problem (R-r, L1, L2), POINTS^3 grid
+    python benchmarks/synthesis.py cycle [MAX]     # cycle problem (R-r, L1, L2, gear)
+    python benchmarks/synthesis.py cycle MAX box   # the same within ``BOX_BOUNDS``
 
-The cycle benchmark varies R-r, L1, L2 and the delta gear ratio within ``CYCLE_BOUNDS`` (the
-region around wu2017 and the optimum, so that a coarse grid holds feasible designs), solves the
-cycle NLP with IPOPT from wu2017, then times every design of a POINTS^4 grid with the verified
-TOPP on Dask, and prints the optimum, the sweep's best, the verified recomputation and the
-binding limits. Module imports are warmed first in this process and in both workers.
+The cycle benchmark solves the cycle NLP with IPOPT from wu2017 within the toolkit's default
+bounds (``DEFAULT_BOUNDS``), times the optimum like a swept design (the verified TOPP on 200
+gridpoints, refined), then runs regular N^4 grid sweeps, N = 2, 3, ..., each design timed by the
+verified TOPP on Dask, until one comes within ``SWEEP_TOLERANCE`` (0.5 %) of the optimum: *the
+sweep that finds it*, whose wall and CPU time the IPOPT time is compared with. ``box`` uses
+``BOX_BOUNDS`` instead, a box drawn around the known optimum (coarse grids land near it there).
+Module imports are warmed first in this process and in both workers, so that neither side is
+charged for loading toppra and matplotlib.
 """
 
 from __future__ import annotations
 
+import math
 import sys
 import tempfile
 import time
@@ -43,50 +48,68 @@ def main(points: int = 32) -> None:
           f"{sweep['wall_seconds'] / ipopt:.1f}x (wall)")
 
 
-#: Design space of the cycle benchmark (m, and - for the gear ratio).
-CYCLE_BOUNDS = {"R-r": (0.05, 0.30), "L1": (0.20, 0.50), "L2": (0.50, 0.90), "gear": (10.0, 80.0)}
+#: A box around wu2017 and the optimum (m, and - for the gear ratio): ``cycle MAX box``.
+BOX_BOUNDS = {"R-r": (0.05, 0.30), "L1": (0.20, 0.50), "L2": (0.50, 0.90), "gear": (10.0, 80.0)}
 
 
 def _warm_up() -> None:
-    """Import what the timed work imports lazily (toppra loads matplotlib.pyplot, ~1 s), so that
-    neither side is charged for module loading."""
+    """Import what the timed work imports lazily (toppra loads matplotlib.pyplot, ~1 s)."""
     import toppra.algorithm  # noqa: F401
 
 
-def cycle(points: int = 6) -> None:
-    import json
-
+def cycle(max_points: int = 10, box: bool = False) -> None:
     from distributed import LocalCluster
 
     from hybrid5.studies.synthesis import _clean
 
-    config = study.CycleStudyConfig(bounds=CYCLE_BOUNDS, points=points)
+    config = study.CycleStudyConfig(bounds=BOX_BOUNDS if box else {}, points=0)
+    problem = config.problem()
     _warm_up()
     with tempfile.TemporaryDirectory() as tmp, \
             LocalCluster(n_workers=2, threads_per_worker=1) as cluster, dask_client(
                 cluster.scheduler_address) as client:
         client.run(_warm_up)
-        result = study.run_cycle_study(config, Path(tmp), scheduler=cluster.scheduler_address)
-    s = _clean(result["summary"])
-    opt, check, sw = s["optimum"], s["check"], s["sweep"]
-    print(f"IPOPT: {opt['cycle_time']:.6f} s (NLP, {s['first_solve']['iterations']} iterations, "
-          f"{s['ipopt_seconds']:.2f} s) at {json.dumps(opt['values'])}")
-    print(f"  verified TOPP: same grid {check['same_grid']['cycle_time']:.6f} s "
-          f"({100 * check['nlp_vs_same_grid']:+.3f} %), fine grid {check['fine']['cycle_time']:.6f} s"
-          f" ({100 * check['nlp_vs_fine']:+.3f} %), verified {check['fine']['verified']}")
-    print(f"  binding: {opt['binding']}; {opt['active']}")
-    print(f"  {s['base_design']['name']}: {s['base_design']['cycle_time']:.6f} s; optimum "
-          f"{100 * s['gain_over_base']:.1f} % faster; dense recheck passed {s['recheck']['passed']}")
-    print(f"sweep: {sw['n_designs']} designs, {sw['n_feasible']} feasible, best "
-          f"{sw.get('best', {}).get('cycle_time')} s; optimum timed alike "
-          f"{sw.get('ipopt_evaluated_like_sweep')} s; {sw['cpu_seconds']:.1f} CPU s, "
-          f"{sw['wall_seconds']:.1f} s wall on 2 workers: IPOPT (2 threads) "
-          f"{sw.get('speedup_wall', 0):.1f}x faster wall to wall, {sw.get('speedup_cpu', 0):.1f}x "
-          "sweep CPU s per IPOPT wall s")
+        result = study.run_cycle_study(config, Path(tmp))
+        s = _clean(result["summary"])
+        opt, check, ipopt = s["optimum"], s["check"], s["ipopt_seconds"]
+        print(f"bounds: {problem.bounds}")
+        print(f"IPOPT: {opt['cycle_time']:.6f} s (NLP, {s['first_solve']['iterations']} iterations, "
+              f"{ipopt:.2f} s build + solve, rows on {sy.CYCLE_THREADS} threads) at "
+              f"{ {k: round(v, 5) for k, v in opt['values'].items()} }")
+        print(f"  verified TOPP: same grid {check['same_grid']['cycle_time']:.6f} s "
+              f"({100 * check['nlp_vs_same_grid']:+.3f} %), fine grid "
+              f"{check['fine']['cycle_time']:.6f} s ({100 * check['nlp_vs_fine']:+.3f} %), "
+              f"verified {check['fine']['verified']}")
+        print(f"  binding: {opt['binding']}; {opt['active']}")
+        print(f"  {s['base_design']['name']}: {s['base_design']['cycle_time']:.6f} s; optimum "
+              f"{100 * s['gain_over_base']:.1f} % faster; dense recheck passed "
+              f"{s['recheck']['passed']}")
+        ours = sy.evaluate_cycle(problem, {n: opt["values"][n] for n in problem.vary},
+                                 n_gridpoints=study.CYCLE_SWEEP_GRIDPOINTS).cycle_time
+        print(f"  timed like a swept design: {ours:.6f} s")
+        print("   N  designs  feasible  best (s)   vs IPOPT   wall (s)  CPU (s)")
+        found = None
+        for n in range(2, max_points + 1):
+            sw = study.run_cycle_sweep(problem, n, Path(tmp) / f"sweep-{n}", client)
+            best = sw.get("best", {}).get("cycle_time")
+            gap = math.inf if best is None else best / ours - 1.0
+            shown = "no feasible design  " if best is None else f"{best:.6f}  {100 * gap:+7.3f} %"
+            print(f"  {n:2d} {sw['n_designs']:8d} {sw['n_feasible']:9d}  {shown}  "
+                  f"{sw['wall_seconds']:8.1f} {sw['cpu_seconds']:8.1f}", flush=True)
+            if gap <= study.SWEEP_TOLERANCE:
+                found = sw
+                break
+    if found is None:
+        print(f"no grid up to {max_points}^{len(problem.vary)} comes within "
+              f"{100 * study.SWEEP_TOLERANCE} % of the optimum")
+        return
+    print(f"the sweep that finds it ({found['points']}^{len(problem.vary)} designs): "
+          f"IPOPT {found['wall_seconds'] / ipopt:.1f}x faster wall to wall, "
+          f"{found['cpu_seconds'] / ipopt:.1f}x sweep CPU s per IPOPT wall s")
 
 
 if __name__ == "__main__":
     if len(sys.argv) > 1 and sys.argv[1] == "cycle":
-        cycle(int(sys.argv[2]) if len(sys.argv) > 2 else 6)
+        cycle(int(sys.argv[2]) if len(sys.argv) > 2 else 10, box="box" in sys.argv[3:])
     else:
         main(int(sys.argv[1]) if len(sys.argv) > 1 else 32)
