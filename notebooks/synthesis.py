@@ -14,8 +14,11 @@
 # tool-tip positions (radius 0.3 m, height 0.2 m, top at z = -0.70 m, alpha = 0) within the drive
 # range and the ball-joint cone, with inverse condition number >= 0.3 everywhere in it; compare
 # with wu2017 (L1 + L2 = 1.05 m) and prove the optimum with a brute-force sweep on Dask and a
-# 4x denser recheck. With `HYBRID5_QUICK=1` the sweep is coarse and the Pareto front short.
-# Figures go to `$HYBRID5_FIGURES` (default `figures/`).
+# 4x denser recheck. Then the co-design problem: the fastest standard cycle on the same
+# workspace, varying the delta gear ratio too, one NLP for the design and the time-optimal
+# profiles, proven against a grid sweep timed by the verified TOPP. With `HYBRID5_QUICK=1` the
+# sweeps are coarse and the Pareto front short. Figures go to `$HYBRID5_FIGURES` (default
+# `figures/`).
 
 # %%
 import os
@@ -47,6 +50,40 @@ def main():
           f"at least as good: {sw['ipopt_at_least_as_good']}; {sw['speedup_cpu']:.1f}x faster")
     print("workspace map confirms the cylinder:", s["workspace_confirmation"]["confirmed"])
     study.plot_study(result, problem, FIGURES / "synthesis.png")
+    cycle()
+
+
+# %% [markdown]
+# ## Co-design: the fastest standard cycle
+#
+# The same cylinder and kinematic constraints; R - r, L1, L2 and the gear ratio of the three
+# delta axes vary within the toolkit's default bounds. IPOPT solves the design together with
+# the TOPP transcription (path speed per gridpoint, 60 gridpoints per cycle centre, two
+# centres), then the optimum is re-timed by the verified TOPP and compared with an N^4 grid
+# sweep on Dask (N = 8 is the coarsest grid whose best comes within 0.5 % of the optimum:
+# `python benchmarks/synthesis.py cycle`).
+
+# %%
+cycle_config = study.CycleStudyConfig(points=3 if QUICK else 8,
+                                      check_gridpoints=300 if QUICK else 1000)
+
+
+def cycle():
+    cycle_problem = cycle_config.problem()
+    result = study.run_cycle_study(cycle_config, FIGURES / "cycle-work")
+    s = result["summary"]
+    opt, base, check = s["optimum"], s["base_design"], s["check"]
+    print(f"cycle time {check['fine']['cycle_time']:.4f} s (verified TOPP) against "
+          f"{base['name']} {base['cycle_time']:.4f} s; NLP {opt['cycle_time']:.4f} s in "
+          f"{s['ipopt_seconds']:.2f} s")
+    print(f"values: {opt['values']}; binding: {opt['binding']}; {opt['active']}")
+    sw = s["sweep"]
+    if "best" in sw:
+        print(f"sweep best {sw['best']['cycle_time']:.4f} s of {sw['n_designs']} designs "
+              f"({sw['wall_seconds']:.1f} s wall); IPOPT's optimum timed alike "
+              f"{sw['ipopt_evaluated_like_sweep']:.4f} s, at least as good: "
+              f"{sw['ipopt_at_least_as_good']}")
+    study.plot_cycle_study(result, cycle_problem, FIGURES / "synthesis-cycle.png")
 
 
 # %% Dask starts worker processes: run under the main guard
