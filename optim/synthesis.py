@@ -45,6 +45,10 @@ polynomials in the entries of :math:`J_p`, smooth everywhere, exact (no margin),
 scale-free. The solution is always rechecked with the numpy
 :meth:`~hybrid5.kinematics.Robot.inverse_condition` on a denser sampling (:func:`recheck`).
 
+The NLPs impose these constraints on the samples of :func:`symmetric_samples` only: by the
+delta's :math:`D_3` symmetry, arm 1's margins on a half turn and the conditioning on a 60° wedge
+are exactly every constraint on every sample (872 rows instead of 4 412 at level 1).
+
 Every solve returns a :class:`SynthesisResult`; an infeasible problem raises
 :class:`~hybrid5.optim.status.InfeasibleError`, a solver failure
 :class:`~hybrid5.optim.status.SolverError`, an inaccurate solution warns. The result carries
@@ -106,6 +110,7 @@ __all__ = [
     "recheck",
     "solve_cycle",
     "solve_kinematic",
+    "symmetric_samples",
 ]
 
 #: Names of the design variables, in the order of every value vector.
