@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from hybrid5.kinematics import Design, Robot
-from hybrid5.kinematics.errors import InvalidInputError
+from hybrid5.kinematics.errors import DesignError, InvalidInputError
 from hybrid5.optim import synthesis as sy
 from hybrid5.optim.status import InaccurateSolutionWarning, SolverError
 
@@ -46,6 +46,8 @@ SWEEP_CHUNK = 2048
 PARETO_K = (0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5)
 #: Latin-hypercube candidates per multi-start run (those that do not assemble are dropped).
 MULTISTART_POOL = 16
+#: A multi-start optimum better than the others by less than this fraction is the same optimum.
+SAME_OPTIMUM = 1e-6
 
 
 @dataclass(frozen=True)
@@ -126,9 +128,12 @@ def _sweep_chunk(spec: dict) -> dict[str, np.ndarray]:
 
 
 def _multistart_chunk(spec: dict) -> dict[str, np.ndarray]:
-    """IPOPT from each start of ``spec["starts"]`` (one NLP built per chunk)."""
-    problem = _problem_from(spec)
-    nlp = sy.KinematicNLP(problem)
+    """IPOPT from each start of ``spec["starts"]`` (one NLP built per chunk); the objective is
+    ``L1 + L2`` (or the smallest inverse condition) for the kinematic problem, the NLP's mean
+    cycle time for the cycle problem."""
+    cycle = spec.get("problem") == "cycle"
+    problem = _cycle_problem_from(spec) if cycle else _problem_from(spec)
+    nlp = sy.CycleNLP(problem) if cycle else sy.KinematicNLP(problem)
     rows = np.asarray(spec["starts"])
     values = np.full_like(rows, np.nan)
     objective = np.full(len(rows), np.nan)
@@ -144,7 +149,7 @@ def _multistart_chunk(spec: dict) -> dict[str, np.ndarray]:
             status[i] = err.status.value
         else:
             status[i] = res.status.value
-            objective[i] = res.objective
+            objective[i] = res.cycle_time if cycle else res.objective
             values[i] = [res.values[n] for n in problem.vary]
         seconds[i] = time.perf_counter() - start
     return {"starts": rows, "values": values, "objective": objective, "status": status,
@@ -192,20 +197,44 @@ def run_sweep(problem: sy.KinematicProblem, points: int, workdir: Path, client) 
     return out
 
 
-def run_multistart(problem: sy.KinematicProblem, n: int, seed: int, client) -> dict[str, Any]:
+def _usable_start(problem: sy.KinematicProblem | sy.CycleProblem, values: dict[str, float],
+                  poses: np.ndarray) -> bool:
+    """Whether a multi-start point is used: every sample assembles there (the IK needs a real
+    solution) and, for the cycle problem, the kinematic constraints hold too: from a
+    kinematically infeasible start the cycle NLP must find feasibility first, and on the
+    default cycle study the two Latin-hypercube starts with inverse condition 0.12 and 0.02 hit
+    IPOPT's iteration limit after 60-70 s each."""
+    if sy._n_unassembled(problem, values, poses):
+        return False
+    if not isinstance(problem, sy.CycleProblem):
+        return True
+    full = problem.base_values
+    full.update(values)
+    try:
+        return sy.evaluate(sy.design_with(problem.design, full), poses, problem.k_min).feasible
+    except DesignError:
+        return False
+
+
+def run_multistart(problem: sy.KinematicProblem | sy.CycleProblem, n: int, seed: int,
+                   client) -> dict[str, Any]:
     """IPOPT from ``n`` starts on Dask (two chunks): the first ``n`` designs of a seeded Latin
-    hypercube (``MULTISTART_POOL * n`` designs over the bounds) that assemble at every sample
-    (the IK needs a real solution at the start)."""
+    hypercube (``MULTISTART_POOL * n`` designs over the bounds) that are usable starts
+    (:func:`_usable_start`). ``objective`` is the problem's (the NLP's mean cycle time for a
+    :class:`~hybrid5.optim.synthesis.CycleProblem`)."""
     pool = sy.latin_hypercube(problem.bounds, MULTISTART_POOL * n, seed)
     poses = problem.workspace.samples(1)
     keep = [row for row in pool
-            if not sy._n_unassembled(problem, dict(zip(problem.vary, row, strict=True)), poses)]
+            if _usable_start(problem, dict(zip(problem.vary, row, strict=True)), poses)]
     if not keep:
+        need = ("meets the kinematic constraints" if isinstance(problem, sy.CycleProblem)
+                else "assembles at every sample")
         return {"n_starts": 0, "n_converged": 0, "status": [], "objective": [], "seconds": [],
-                "starts": [], "note": f"none of {len(pool)} candidate starts assembles"}
+                "starts": [], "note": f"none of {len(pool)} candidate starts {need}"}
     starts = np.array(keep[:n])
     n = len(starts)
-    base = _spec(problem)
+    base = ({**_cycle_spec(problem), "problem": "cycle"} if isinstance(problem, sy.CycleProblem)
+            else _spec(problem))
     half = max(1, -(-n // 2))
     futures = [client.submit(_multistart_chunk, {**base, "starts": starts[i:i + half]}, pure=False)
                for i in range(0, n, half)]
@@ -568,8 +597,9 @@ def run_cycle_study(config: CycleStudyConfig, out_dir: str | Path, *, scheduler:
        wu2017's on the fine grid;
     3. the dense kinematic recheck (:func:`hybrid5.optim.synthesis.recheck`);
     4. the brute-force sweep on Dask (``points`` values per variable), each design timed by the
-       verified TOPP; IPOPT again from the sweep's best design and from ``starts``
-       Latin-hypercube starts, keeping the best optimum;
+       verified TOPP, and IPOPT again from the sweep's best design; IPOPT from ``starts``
+       Latin-hypercube starts on Dask (:func:`run_multistart`), its best solved again here when
+       it beats the others; the best optimum is kept;
     5. the Pareto front: the optimum under ``L1 + L2 <= cap`` for each cap of ``pareto``.
     """
     out_dir = Path(out_dir)
@@ -583,28 +613,27 @@ def run_cycle_study(config: CycleStudyConfig, out_dir: str | Path, *, scheduler:
                                "hybrid5_version": version("hybrid5"), "ipopt_seconds": ipopt_seconds,
                                "first_solve": first.summary()}
     arrays = None
-    if config.points:
+    if config.points or config.starts:
         with sweep.dask_client(scheduler, n_workers=n_workers) as client:
-            arrays = run_cycle_sweep(problem, config.points, out_dir / "cycle-sweep-chunks", client)
+            if config.points:
+                arrays = run_cycle_sweep(problem, config.points, out_dir / "cycle-sweep-chunks",
+                                         client)
+            if config.starts:
+                summary["multistart"] = run_multistart(problem, config.starts, config.seed, client)
+    if arrays is not None:
         sw = {k: v for k, v in arrays.items() if not isinstance(v, np.ndarray)}
         summary["sweep"] = sw
         if "best" in sw:
             res, status = _try_solve(problem, nlp, sw["best"]["values"])
             sw["ipopt_from_best"] = status
             candidates.append(res)
-    if config.starts:
-        pool = sy.latin_hypercube(problem.bounds, MULTISTART_POOL * config.starts, config.seed)
-        poses = problem.workspace.samples(1)
-        starts = [dict(zip(problem.vary, row.tolist(), strict=True)) for row in pool]
-        starts = [s for s in starts if not sy._n_unassembled(problem, s, poses)][:config.starts]
-        statuses = []
-        for s in starts:
-            res, status = _try_solve(problem, nlp, s)
-            statuses.append(status)
-            candidates.append(res)
-        summary["multistart"] = {"n_starts": len(starts), "status": statuses,
-                                 "cycle_time": [None if r is None else r.cycle_time
-                                                for r in candidates[-len(starts):]]}
+    best_start = summary.get("multistart", {}).get("best")
+    if best_start is not None and best_start["objective"] < (1.0 - SAME_OPTIMUM) * min(
+            r.cycle_time for r in candidates if r is not None):
+        # the multi-start's optimum, solved again here for its full result (a few iterations)
+        res, status = _try_solve(problem, nlp, best_start["values"])
+        summary["multistart"]["resolved_here"] = status
+        candidates.append(res)
     optimum = _best_of(candidates)
     summary["optimum"] = optimum.summary()
     with warnings.catch_warnings():  # unrefined on purpose: the NLP's own transcription

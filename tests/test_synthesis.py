@@ -490,3 +490,24 @@ def test_cycle_nlp_agrees_with_the_fine_topp():
     fine = sy.cycle_check(res.design, SMALL_CENTRE)
     assert fine.verified
     assert 0.0 < (res.cycle_time - fine.cycle_time) / fine.cycle_time < 0.01
+
+
+def test_cycle_multistart_on_dask_finds_the_same_optimum(small_cycle):
+    """Multi-start of the cycle problem on a Dask cluster: every start meets the kinematic
+    constraints, and each converged run finds the fixture's optimum."""
+    from hybrid5.studies import synthesis as study
+    from hybrid5.studies.sweep import dask_client
+
+    pb, res = small_cycle
+    # worker processes, as in production: warnings.catch_warnings is not thread-safe
+    with dask_client(n_workers=2) as client:
+        ms = study.run_multistart(pb, 2, 0, client)
+    assert ms["n_starts"] == 2
+    assert ms["n_converged"] >= 1
+    poses = pb.workspace.samples(1)
+    for start in ms["starts"]:
+        values = dict(zip(pb.vary, start, strict=True))
+        assert sy.evaluate(sy.design_with(WU, values), poses, pb.k_min).feasible
+    converged = np.isfinite(ms["objective"])
+    np.testing.assert_allclose(np.asarray(ms["objective"])[converged], res.cycle_time, rtol=1e-6)
+    assert ms["best"]["objective"] == pytest.approx(res.cycle_time, rel=1e-6)
