@@ -695,13 +695,17 @@ def plot_cycle_study(study: dict[str, Any], problem: sy.CycleProblem, path: Path
     opt, base = study["result"], summary["base_design"]
     fig = Figure(figsize=(15, 4.6), layout="constrained")
     ax, phase, torque = fig.subplots(1, 3)
+    # the frame ends 30 % above the base design: slow designs would squash the ones that matter
+    top = 1.3 * base["cycle_time"]
     if arrays is not None:
         ok = arrays["feasible"]
         vals = arrays["values"]
         lengths = np.array([problem.full_values(row)["L1"] + problem.full_values(row)["L2"]
                             for row in vals])
+        above = int(np.sum(arrays["cycle_time"][ok] > top))
         ax.scatter(lengths[ok], arrays["cycle_time"][ok], s=6, c="0.6",
-                   label=f"swept designs meeting the kinematic constraints ({int(ok.sum())})")
+                   label=f"swept, kinematically feasible ({int(ok.sum())}; {above} above "
+                         f"{top:.2f} s, off the frame)")
         if "best" in summary["sweep"]:
             b = summary["sweep"]["best"]
             full = problem.full_values([b["values"][n] for n in problem.vary])
@@ -717,6 +721,7 @@ def plot_cycle_study(study: dict[str, Any], problem: sy.CycleProblem, path: Path
     fine = summary["check"]["fine"]["cycle_time"]
     ax.scatter([opt.values["L1"] + opt.values["L2"]], [fine], marker="*", c="tab:red", s=120,
                zorder=5, label=f"IPOPT optimum: {fine:.4f} s (verified TOPP)")
+    ax.set_ylim(top=top)
     ax.set_xlabel("L1 + L2 (m)")
     ax.set_ylabel("mean standard-cycle time (s)")
     ax.set_title("(a) cycle time against compactness")
