@@ -62,7 +62,7 @@ from . import _ops as op
 from .delta import ARM_AZIMUTHS
 from .design import JOINT_NAMES, Design
 from .errors import InvalidInputError
-from .robot import Robot, _as_rows
+from .robot import Robot, as_rows
 
 #: Joint variables of the seed's leg chain (Table 1), in chain order.
 SEED_JOINTS = ("theta2", "theta3", "theta4", "theta5", "theta6", "theta8", "theta9")
@@ -239,7 +239,7 @@ class DHChain:
         InvalidInputError
             Wrong shape or non-finite values.
         """
-        rows, single = _as_rows(q, len(self.joints), "q", self.joints)
+        rows, single = as_rows(q, len(self.joints), "q", self.joints)
         values = {name: rows[:, k] for k, name in enumerate(self.joints)}
         frames = [np.broadcast_to(f, (rows.shape[0], 4, 4)) for f in self._forward(values)]
         out = np.stack(frames, axis=1)
@@ -349,7 +349,7 @@ def seed_leg_joints(robot: Robot, joints, arm: int) -> np.ndarray:
     if not isinstance(robot, Robot):
         raise InvalidInputError(f"robot: expected a Robot, got {type(robot).__name__}")
     i = _check_arm(arm) - 1
-    rows, single = _as_rows(joints, 5, "joints", JOINT_NAMES)
+    rows, single = as_rows(joints, 5, "joints", JOINT_NAMES)
     passive = robot.passive_angles(rows)
     theta, eta, gamma = rows[:, i], passive[:, i, 0], passive[:, i, 1]
     out = np.column_stack([theta, eta, -gamma, gamma, math.pi - theta - eta,

@@ -46,7 +46,7 @@ import numpy as np
 from . import delta, wrist
 from .design import JOINT_NAMES
 from .errors import InvalidInputError
-from .robot import POSE_NAMES, Robot, _as_rows
+from .robot import POSE_NAMES, Robot, as_rows
 
 #: Standard gravity (m/s²); gravity points along -z.
 GRAVITY = 9.80665
@@ -350,13 +350,13 @@ class Dynamics:
     # --- validation ------------------------------------------------------------------------------
 
     def _joints(self, q) -> tuple[np.ndarray, bool]:
-        rows, single = _as_rows(q, 5, "joints", JOINT_NAMES)
+        rows, single = as_rows(q, 5, "joints", JOINT_NAMES)
         self.robot.fk(rows, strict=True)
         return rows, single
 
     @staticmethod
     def _rows(values, n: int, what: str, names) -> np.ndarray:
-        rows, _ = _as_rows(values, 5, what, names)
+        rows, _ = as_rows(values, 5, what, names)
         if rows.shape[0] != n:
             raise InvalidInputError(
                 f"{what}: {rows.shape[0]} row(s), but the joints have {n}; give one row per state")
@@ -452,7 +452,7 @@ class Dynamics:
         InvalidInputError, UnreachablePoseError
             As :meth:`inverse_dynamics`; unreachable poses are named by :meth:`Robot.ik`.
         """
-        poses, single = _as_rows(X, 5, "poses", POSE_NAMES)
+        poses, single = as_rows(X, 5, "poses", POSE_NAMES)
         self.robot.ik(poses, strict=True)
         rates = self._rows(Xd, poses.shape[0], "Xd", tuple(f"{n}_dot" for n in POSE_NAMES))
         accs = self._rows(Xdd, poses.shape[0], "Xdd", tuple(f"{n}_ddot" for n in POSE_NAMES))

@@ -42,7 +42,7 @@ from . import delta
 from .design import JOINT_NAMES, Design
 from .dynamics import GRAVITY
 from .errors import DesignError, InvalidInputError
-from .robot import Robot, _as_rows
+from .robot import Robot, as_rows
 
 # MuJoCo picks its OpenGL backend when first imported: without a display, render off screen
 # through EGL (Mesa's, present on the toolkit's machines) unless the user chose a backend.
@@ -140,7 +140,7 @@ class MujocoModel:
         self.robot = Robot(design)
         if q_ref is None:
             q_ref = _reference_joints(self.robot)
-        rows, _ = _as_rows(q_ref, 5, "q_ref", JOINT_NAMES)
+        rows, _ = as_rows(q_ref, 5, "q_ref", JOINT_NAMES)
         self.robot.fk(rows, strict=True)
         self.q_ref = rows[0]
         self.timestep = float(timestep)
@@ -320,11 +320,11 @@ class MujocoModel:
         qdd : (5,) or (N, 5) array, optional
             Accelerations (rad/s²); zero if omitted.
         """
-        rows, single = _as_rows(q, 5, "joints", JOINT_NAMES)
+        rows, single = as_rows(q, 5, "joints", JOINT_NAMES)
         self.robot.fk(rows, strict=True)
         n = rows.shape[0]
-        rates, _ = _as_rows(qd, 5, "qd", JOINT_NAMES)
-        accs = np.zeros_like(rows) if qdd is None else _as_rows(qdd, 5, "qdd", JOINT_NAMES)[0]
+        rates, _ = as_rows(qd, 5, "qd", JOINT_NAMES)
+        accs = np.zeros_like(rows) if qdd is None else as_rows(qdd, 5, "qdd", JOINT_NAMES)[0]
         if rates.shape[0] != n or accs.shape[0] != n:
             raise InvalidInputError(f"qd, qdd: expected {n} row(s) like the joints")
         p, pd, pdd, w, wd, wdd = (np.asarray(o).T for o in self._kinematics.call(

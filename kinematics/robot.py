@@ -91,8 +91,31 @@ class Reachability:
         return f"{where}: {reason.text}, by {unit}"
 
 
-def _as_rows(values, width: int, what: str, names: tuple[str, ...]) -> tuple[np.ndarray, bool]:
-    """Validate ``(width,)`` or ``(N, width)`` finite input; return ``(N, width)`` and single flag."""
+def as_rows(values, width: int, what: str, names: tuple[str, ...]) -> tuple[np.ndarray, bool]:
+    """Validate one row or a batch of rows, the input check of every batch API of the toolkit.
+
+    Parameters
+    ----------
+    values : array_like
+        Shape ``(width,)`` or ``(N, width)``, every value finite.
+    width : int
+        Number of columns.
+    what : str
+        The argument's name, for the error message.
+    names : tuple of str
+        Column names (``width`` of them), for the error message.
+
+    Returns
+    -------
+    rows : (N, width) float array
+    single : bool
+        The input was one ``(width,)`` row (callers return one row then).
+
+    Raises
+    ------
+    InvalidInputError
+        Not convertible to floats, a wrong shape, or a NaN/inf (naming the row and column).
+    """
     try:
         arr = np.asarray(values, dtype=float)
     except (TypeError, ValueError) as err:
@@ -218,7 +241,7 @@ class Robot:
         Reachability
             Arrays of shape (N,) (shape (1,) for a single pose).
         """
-        rows, _ = _as_rows(poses, 5, "poses", POSE_NAMES)
+        rows, _ = as_rows(poses, 5, "poses", POSE_NAMES)
         return self._pose_reachability(rows, _branch_flag(branch))[0]
 
     def _pose_reachability(self, rows, elbow_out):
@@ -259,7 +282,7 @@ class Robot:
         UnreachablePoseError
             With ``strict=True``, naming the row, the arm, the condition and the excess.
         """
-        rows, single = _as_rows(poses, 5, "poses", POSE_NAMES)
+        rows, single = as_rows(poses, 5, "poses", POSE_NAMES)
         verdict, _, thetas = self._pose_reachability(rows, _branch_flag(branch))
         joints = np.column_stack([*thetas, rows[:, 3], rows[:, 4]])
         return self._finish(joints, verdict, single, strict, rows, "pose", POSE_NAMES)
@@ -285,7 +308,7 @@ class Robot:
         (5,) or (N, 5) array
             Poses (m, rad); NaN rows where unreachable (see :meth:`joint_reachability`).
         """
-        rows, single = _as_rows(joints, 5, "joints", JOINT_NAMES)
+        rows, single = as_rows(joints, 5, "joints", JOINT_NAMES)
         verdict, p = self._joint_reachability(rows, _branch_flag(branch))
         with np.errstate(all="ignore"):
             tip = wrist.tool_tip(p, rows[:, 3], self._L3, self._tool_length)
@@ -294,7 +317,7 @@ class Robot:
 
     def joint_reachability(self, joints, *, branch: str = "elbow_out") -> Reachability:
         """Reachability of joint vectors (assembly, limits, branch), first failure per row."""
-        rows, _ = _as_rows(joints, 5, "joints", JOINT_NAMES)
+        rows, _ = as_rows(joints, 5, "joints", JOINT_NAMES)
         return self._joint_reachability(rows, _branch_flag(branch))[0]
 
     def _joint_reachability(self, rows, elbow_out):
@@ -358,7 +381,7 @@ class Robot:
 
         Only the assembly is checked here, not the limits: use :meth:`ik` for poses.
         """
-        rows, single = _as_rows(platform, 3, "platform", PLATFORM_NAMES)
+        rows, single = as_rows(platform, 3, "platform", PLATFORM_NAMES)
         with np.errstate(all="ignore"):
             thetas = self._thetas_of_platform(tuple(rows.T), _branch_flag(branch))
         out = np.column_stack([t[0] for t in thetas])
@@ -369,14 +392,14 @@ class Robot:
 
         Only the assembly is checked here (NaN where the forearms cannot meet).
         """
-        rows, single = _as_rows(thetas, 3, "thetas", JOINT_NAMES[:3])
+        rows, single = as_rows(thetas, 3, "thetas", JOINT_NAMES[:3])
         with np.errstate(all="ignore"):
             p, _ = delta.platform_fk(*rows.T, self._offset, self._L1, self._L2)
         out = np.column_stack(p)
         return out[0] if single else out
 
     def _platform_state(self, joints):
-        rows, single = _as_rows(joints, 5, "joints", JOINT_NAMES)
+        rows, single = as_rows(joints, 5, "joints", JOINT_NAMES)
         thetas = (rows[:, 0], rows[:, 1], rows[:, 2])
         with np.errstate(all="ignore"):
             p, _ = delta.platform_fk(*thetas, self._offset, self._L1, self._L2)

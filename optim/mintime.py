@@ -90,7 +90,7 @@ import numpy as np
 from hybrid5.kinematics.design import JOINT_NAMES
 from hybrid5.kinematics.dynamics import Dynamics, compile_function
 from hybrid5.kinematics.errors import InvalidInputError
-from hybrid5.kinematics.robot import POSE_NAMES, Robot, _as_rows
+from hybrid5.kinematics.robot import POSE_NAMES, Robot, as_rows
 
 from .paths import CYCLE_BLEND, CYCLE_CENTRE, CYCLE_HALF_WIDTH, CYCLE_RISE, JointPath, line, waypoint_path
 from .status import (
@@ -768,7 +768,7 @@ class MinTimePlanner:
     def _check_inputs(self, start, goal, limits, floor, boxes, clearance, n_intervals):
         poses = {}
         for what, value in (("start", start), ("goal", goal)):
-            rows, single = _as_rows(value, 5, what, POSE_NAMES)
+            rows, single = as_rows(value, 5, what, POSE_NAMES)
             if not single:
                 raise InvalidInputError(f"{what}: expected one pose of 5 values {list(POSE_NAMES)},"
                                         f" got shape {np.shape(value)}")
