@@ -975,10 +975,8 @@ class MinTimePlanner:
             res = warm_start
         elif warm_start is None:
             path = warm_start_path(poses["start"], poses["goal"], boxes, clearance=clearance)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", InaccurateSolutionWarning)
-                res = topp(JointPath(self.robot, path), limits, dynamics=self.dynamics,
-                           n_gridpoints=WARM_START_GRIDPOINTS)
+            res = topp(JointPath(self.robot, path), limits, dynamics=self.dynamics,
+                       n_gridpoints=WARM_START_GRIDPOINTS, warn=False)
             stats.notes.append(f"warm start: TOPP along a {len(path.segments)}-segment path, "
                                f"{res.duration:.6g} s ({res.status.value})")
         else:

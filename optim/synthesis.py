@@ -60,7 +60,6 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -76,7 +75,6 @@ from hybrid5.kinematics.robot import Robot, reachability_margins
 
 from .paths import CYCLE_HALF_WIDTH, CYCLE_RISE, JointPath, standard_cycle
 from .status import (
-    InaccurateSolutionWarning,
     InfeasibleError,
     SolverError,
     SolveResult,
@@ -1298,14 +1296,15 @@ class CycleCheck:
 
 def cycle_check(design: Design, centres, *, n_gridpoints: int = CYCLE_CHECK_GRIDPOINTS,
                 gridpoints: Sequence[np.ndarray] | None = None,
-                refine: bool = True) -> CycleCheck:
+                refine: bool = True, warn: bool = True) -> CycleCheck:
     """Standard-cycle time of ``design`` at ``centres`` with :func:`hybrid5.optim.topp.topp`.
 
     Each move is :class:`~hybrid5.optim.paths.JointPath` of
     :func:`~hybrid5.optim.paths.standard_cycle`, timed under ``Limits.from_design`` (joint
     torque and speed) with the exact :class:`~hybrid5.kinematics.dynamics.Dynamics`, on
     ``n_gridpoints`` uniform gridpoints (or the given ``gridpoints`` per centre), refined until
-    the check between gridpoints passes (``refine``).
+    the check between gridpoints passes (``refine``). ``warn``: as :func:`~hybrid5.optim.topp.topp`
+    (``verified`` says whether every solution passed the check).
 
     Raises
     ------
@@ -1319,7 +1318,7 @@ def cycle_check(design: Design, centres, *, n_gridpoints: int = CYCLE_CHECK_GRID
     for k, c in enumerate(centres):
         grid = None if gridpoints is None else gridpoints[k]
         res = topp(JointPath(robot, standard_cycle(c)), limits, dynamics=dynamics,
-                   n_gridpoints=n_gridpoints, gridpoints=grid, refine=refine)
+                   n_gridpoints=n_gridpoints, gridpoints=grid, refine=refine, warn=warn)
         times.append(2.0 * res.duration)
         sizes.append(int(res.s.shape[0]))
         binding.append(res.summary()["binding_intervals"])
@@ -1423,10 +1422,8 @@ def _guess_profile(design_values: Mapping[str, float], problem: CycleProblem, pa
     try:
         design = design_with(problem.design, design_values)
         robot = Robot(design)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", InaccurateSolutionWarning)
-            res = topp(JointPath(robot, path), Limits.from_design(design),
-                       dynamics=Dynamics(robot, jit=False), gridpoints=s, refine=False)
+        res = topp(JointPath(robot, path), Limits.from_design(design),
+                   dynamics=Dynamics(robot, jit=False), gridpoints=s, refine=False, warn=False)
         sd = np.interp(s, res.s, res.sd)
     except (DesignError, InfeasibleError, SolverError):
         sd = 0.2 * np.sin(math.pi * s / s[-1])

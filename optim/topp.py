@@ -693,7 +693,8 @@ def topp(joint_path: JointPath, limits: Limits, *, dynamics=None, gridpoints=Non
          n_gridpoints: int = DEFAULT_GRIDPOINTS, sd_start: float = 0.0, sd_end: float = 0.0,
          scheme: str = "interpolation", refine: bool = True,
          max_refinements: int = MAX_REFINEMENTS,
-         verify_density: int = VERIFY_DENSITY, verify_tol: float = VERIFY_TOL) -> ToppResult:
+         verify_density: int = VERIFY_DENSITY, verify_tol: float = VERIFY_TOL,
+         warn: bool = True) -> ToppResult:
     r"""Time-optimal parameterisation of a joint path under the given limits.
 
     Parameters
@@ -718,6 +719,11 @@ def topp(joint_path: JointPath, limits: Limits, *, dynamics=None, gridpoints=Non
         Rounds of refinement allowed.
     verify_density, verify_tol : int, float
         Samples per interval (ends included) and allowed relative excess of the check (11, 0.01).
+    warn : bool
+        Emit :class:`InaccurateSolutionWarning` for an inaccurate solution (default True); the
+        status says so either way. Callers that act on the status pass False instead of
+        filtering the warning: ``warnings.catch_warnings`` is process-wide, so it races between
+        the threads of a threaded Dask worker.
 
     Returns
     -------
@@ -779,7 +785,7 @@ def topp(joint_path: JointPath, limits: Limits, *, dynamics=None, gridpoints=Non
     stats.times["total"] = time.perf_counter() - t_start - sum(stats.times.values())
     result = _assemble(cons, profile.x, status, message, stats, verification, joint_path,
                        limits, dynamics)
-    if status.is_inaccurate:
+    if status.is_inaccurate and warn:
         warnings.warn(message, InaccurateSolutionWarning, stacklevel=2)
     return result
 

@@ -131,19 +131,16 @@ class CycleSolver:
 
     def one_way(self, centre) -> tuple[float, CycleStatus]:
         """Time-optimal A->B time (s) at one centre and its status."""
-        import warnings
 
         from hybrid5.optim import paths, topp
-        from hybrid5.optim.status import InaccurateSolutionWarning, InfeasibleError, SolverError
+        from hybrid5.optim.status import InfeasibleError, SolverError
 
         try:
             joint_path = paths.JointPath(self.robot, paths.standard_cycle(centre))
         except InfeasibleError:
             return math.nan, CycleStatus.OUTSIDE
         try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", InaccurateSolutionWarning)
-                result = topp.topp(joint_path, self.limits, dynamics=self.dynamics)
+            result = topp.topp(joint_path, self.limits, dynamics=self.dynamics, warn=False)
         except InfeasibleError:
             return math.nan, CycleStatus.INFEASIBLE
         except SolverError:

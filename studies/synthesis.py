@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 from dataclasses import asdict, dataclass, field
 from importlib.metadata import version
 from pathlib import Path
@@ -34,7 +33,7 @@ import numpy as np
 from hybrid5.kinematics import Design, Robot
 from hybrid5.kinematics.errors import DesignError, InvalidInputError
 from hybrid5.optim import synthesis as sy
-from hybrid5.optim.status import InaccurateSolutionWarning, SolverError
+from hybrid5.optim.status import SolverError
 
 from . import sweep
 
@@ -636,9 +635,9 @@ def run_cycle_study(config: CycleStudyConfig, out_dir: str | Path, *, scheduler:
         candidates.append(res)
     optimum = _best_of(candidates)
     summary["optimum"] = optimum.summary()
-    with warnings.catch_warnings():  # unrefined on purpose: the NLP's own transcription
-        warnings.simplefilter("ignore", InaccurateSolutionWarning)
-        same = sy.cycle_check(optimum.design, problem.centres, gridpoints=nlp.grids, refine=False)
+    # unrefined on purpose: the NLP's own transcription
+    same = sy.cycle_check(optimum.design, problem.centres, gridpoints=nlp.grids, refine=False,
+                          warn=False)
     fine = sy.cycle_check(optimum.design, problem.centres, n_gridpoints=config.check_gridpoints)
     base = sy.cycle_check(problem.design, problem.centres, n_gridpoints=config.check_gridpoints)
     summary["check"] = {

@@ -450,6 +450,11 @@ def test_cycle_optimum_is_the_discrete_optimum_and_agrees_with_the_verified_topp
     with pytest.warns(InaccurateSolutionWarning):  # unrefined on purpose: the coarse grid itself
         same = sy.cycle_check(design, SMALL_CENTRE, gridpoints=[s], refine=False)
     assert res.cycle_time <= same.cycle_time * (1 + 1e-7)
+    # warn=False: the same result and status, no warning (the suite turns warnings into errors)
+    quiet = sy.cycle_check(design, SMALL_CENTRE, gridpoints=[s], refine=False, warn=False)
+    assert not quiet.verified
+    assert quiet.results[0].status is Status.OPTIMAL_INACCURATE
+    assert quiet.cycle_time == same.cycle_time
     # the verified, refined TOPP on a fine grid is faster: the interpolation scheme imposes
     # every row at both ends of an interval, conservative by O(spacing) (30 gridpoints here;
     # see test_cycle_nlp_agrees_with_the_fine_topp for the 1 % agreement)
