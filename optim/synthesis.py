@@ -131,8 +131,11 @@ FEASIBILITY_TOL = 1e-7
 #: Keep the virtual elbows' triangle counter-clockwise (``Design`` requires
 #: R - r + L1 cos(theta) > 0 over the drive range): this much (m) is imposed in the NLP.
 OFFSET_CLEARANCE = 1e-3
-#: IPOPT options shared by every solve.
+#: IPOPT options shared by every solve. Iterates may leave the IK's domain (NaN constraints);
+#: IPOPT then cuts the step, and a solve that cannot recover ends with a failing status, so
+#: CasADi's per-evaluation NaN warnings are off (``show_eval_warnings``).
 IPOPT_OPTIONS = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                 "show_eval_warnings": False,
                  "ipopt.tol": 1e-9, "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 300,
                  "ipopt.bound_relax_factor": 0.0, "ipopt.mu_strategy": "adaptive"}
 #: Every sampled constraint is imposed with this much to spare, so that IPOPT's residual
