@@ -45,6 +45,9 @@ SWEEP_CHUNK = 2048
 PARETO_K = (0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5)
 #: Latin-hypercube candidates per multi-start run (those that do not assemble are dropped).
 MULTISTART_POOL = 16
+#: The same for the cycle problem, whose starts must also meet the kinematic constraints (about
+#: one Latin-hypercube design in nine does within the default bounds).
+CYCLE_MULTISTART_POOL = 64
 #: A multi-start optimum better than the others by less than this fraction is the same optimum.
 SAME_OPTIMUM = 1e-6
 
@@ -218,29 +221,31 @@ def _usable_start(problem: sy.KinematicProblem | sy.CycleProblem, values: dict[s
 def run_multistart(problem: sy.KinematicProblem | sy.CycleProblem, n: int, seed: int,
                    client) -> dict[str, Any]:
     """IPOPT from ``n`` starts on Dask (two chunks): the first ``n`` designs of a seeded Latin
-    hypercube (``MULTISTART_POOL * n`` designs over the bounds) that are usable starts
-    (:func:`_usable_start`). ``objective`` is the problem's (the NLP's mean cycle time for a
-    :class:`~hybrid5.optim.synthesis.CycleProblem`)."""
-    pool = sy.latin_hypercube(problem.bounds, MULTISTART_POOL * n, seed)
+    hypercube (``MULTISTART_POOL * n`` designs over the bounds, ``CYCLE_MULTISTART_POOL * n``
+    for the cycle problem) that are usable starts (:func:`_usable_start`); ``n_asked`` and
+    ``n_starts`` say how many were asked for and found. ``objective`` is the problem's (the
+    NLP's mean cycle time for a :class:`~hybrid5.optim.synthesis.CycleProblem`)."""
+    cycle = isinstance(problem, sy.CycleProblem)
+    pool = sy.latin_hypercube(problem.bounds, (CYCLE_MULTISTART_POOL if cycle else MULTISTART_POOL)
+                              * n, seed)
     poses = problem.workspace.samples(1)
     keep = [row for row in pool
             if _usable_start(problem, dict(zip(problem.vary, row, strict=True)), poses)]
+    asked = n
     if not keep:
-        need = ("meets the kinematic constraints" if isinstance(problem, sy.CycleProblem)
-                else "assembles at every sample")
-        return {"n_starts": 0, "n_converged": 0, "status": [], "objective": [], "seconds": [],
-                "starts": [], "note": f"none of {len(pool)} candidate starts {need}"}
+        need = "meets the kinematic constraints" if cycle else "assembles at every sample"
+        return {"n_asked": asked, "n_starts": 0, "n_converged": 0, "status": [], "objective": [],
+                "seconds": [], "starts": [], "note": f"none of {len(pool)} candidate starts {need}"}
     starts = np.array(keep[:n])
     n = len(starts)
-    base = ({**_cycle_spec(problem), "problem": "cycle"} if isinstance(problem, sy.CycleProblem)
-            else _spec(problem))
+    base = {**_cycle_spec(problem), "problem": "cycle"} if cycle else _spec(problem)
     half = max(1, -(-n // 2))
     futures = [client.submit(_multistart_chunk, {**base, "starts": starts[i:i + half]}, pure=False)
                for i in range(0, n, half)]
     parts = client.gather(futures)
     merged = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     ok = np.isfinite(merged["objective"])
-    out = {"n_starts": n, "n_converged": int(ok.sum()),
+    out = {"n_asked": asked, "n_starts": n, "n_converged": int(ok.sum()),
            "status": merged["status"].tolist(), "objective": merged["objective"].tolist(),
            "seconds": merged["seconds"].tolist(), "starts": merged["starts"].tolist()}
     if ok.any():
