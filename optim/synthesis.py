@@ -756,7 +756,72 @@ class _DesignVector:
         return w[:len(self.names)] * self.width
 
 
-class KinematicNLP:
+class _SynthesisNLP:
+    """What the kinematic and the cycle NLP share: the scaled design vector, one ``u`` per
+    conditioning sample with the kinematic rows of :func:`_kinematic_block`, the starting
+    point and the numpy judgement of IPOPT's point. Subclasses set ``solver``, ``lbw``,
+    ``ubw``, ``lbg``, ``ubg`` and ``build_time`` and define ``initial_guess``."""
+
+    def _kinematic_part(self, problem, level: int, k) -> tuple[Any, list[float], list[float]]:
+        """Set the samples and the design vector; return the kinematic rows with their bounds."""
+        self.problem = problem
+        self.poses = problem.workspace.samples(level)
+        self.condition_poses = symmetric_samples(problem.workspace, level)[1]
+        self.point = _point_function(problem.design)
+        self.design_vector = _DesignVector(problem)
+        self.u = ca.MX.sym("u", self.condition_poses.shape[0])
+        return _kinematic_block(problem.workspace, level, self.design_vector.values, self.u, k,
+                                problem.design)
+
+    def _design_guess(self, start: Mapping[str, float]):
+        """``(full values, scaled x0, u0, smallest sampled inverse condition)`` for a start
+        (:func:`_condition_guess`)."""
+        problem = self.problem
+        full = problem.base_values
+        full.update(start)
+        u0, k0 = _condition_guess(problem.design, full, self.condition_poses, problem.k_min)
+        return full, self.design_vector.scaled(full), u0, k0
+
+    def _begin(self, start: Mapping[str, float] | None, default, *, complete: bool):
+        """The checked start (``default(problem, poses)`` when None), fresh stats with the build
+        time, and the initial decision vector."""
+        problem = self.problem
+        start = default(problem, self.poses) if start is None else dict(start)
+        _check_start(problem, start, self.poses, complete=complete)
+        stats = SolveStats(solver="ipopt", attempts=1)
+        stats.times["build"] = self.build_time
+        with stats.timer("initial_guess"):
+            w0 = self.initial_guess(start)
+        return start, stats, w0
+
+    def _judge(self, w: np.ndarray, suffix: str, message: str):
+        """The design at IPOPT's point ``w``, validated and judged with numpy on the NLP samples:
+        ``(values, design, evaluation, smallest margin per kind, active constraints)``.
+
+        Raises
+        ------
+        SolverError
+            The point is not a valid design.
+        InfeasibleError
+            Its design fails the numpy check on the samples.
+        """
+        problem = self.problem
+        values = problem.full_values(self.design_vector.unscaled(w))
+        try:
+            design = design_with(problem.design, values, name=f"{problem.design.name}-{suffix}")
+        except DesignError as err:
+            raise SolverError(f"IPOPT's point is not a valid design: {err}",
+                              status=Status.NUMERICAL_ERROR) from None
+        ev = evaluate(design, self.poses, problem.k_min)
+        if not ev.feasible:
+            raise InfeasibleError(f"{message}, but its design fails the numpy check on the NLP "
+                                  f"samples: {ev.worst}")
+        min_margin = _margin_summary(_point_values(self.point, design, self.poses))
+        return values, design, ev, min_margin, _active(problem, values, min_margin,
+                                                       ev.min_condition)
+
+
+class KinematicNLP(_SynthesisNLP):
     """The CasADi/IPOPT transcription of a :class:`KinematicProblem`, built once.
 
     Decision vector ``w = (x, u_1 .. u_N[, k])``: the varied design values (order of
@@ -771,18 +836,11 @@ class KinematicNLP:
 
     def __init__(self, problem: KinematicProblem, *, level: int = 1):
         start = time.perf_counter()
-        self.problem = problem
-        self.level = level
-        self.poses = problem.workspace.samples(level)
-        self.condition_poses = symmetric_samples(problem.workspace, level)[1]
-        n = self.condition_poses.shape[0]
-        self.point = _point_function(problem.design)
-        self.design_vector = dv = _DesignVector(problem)
-        x, values = dv.x, dv.values
-        u = ca.MX.sym("u", n)
         conditioning = problem.objective == "conditioning"
         k = ca.MX.sym("k") if conditioning else problem.k_min
-        g, lbg, ubg = _kinematic_block(problem.workspace, level, values, u, k, problem.design)
+        g, lbg, ubg = self._kinematic_part(problem, level, k)
+        dv, u = self.design_vector, self.u
+        x, values, n = dv.x, dv.values, u.shape[0]
         extra = []
         if conditioning:
             extra.append(values["L1"] + values["L2"])
@@ -805,12 +863,8 @@ class KinematicNLP:
         """Decision vector for starting values: ``u`` = the largest squared singular value of
         ``J_p / L1`` at each sample (1 where it cannot be computed), ``k`` = its smallest
         sampled inverse condition number."""
-        problem = self.problem
-        full = problem.base_values
-        full.update(start)
-        x0 = self.design_vector.scaled(full)
-        u0, k0 = _condition_guess(problem.design, full, self.condition_poses, problem.k_min)
-        tail = [min(max(k0, 0.0), 1.0)] if problem.objective == "conditioning" else []
+        _, x0, u0, k0 = self._design_guess(start)
+        tail = [min(max(k0, 0.0), 1.0)] if self.problem.objective == "conditioning" else []
         return np.concatenate([x0, u0, tail])
 
     def solve(self, start: Mapping[str, float] | None = None) -> SynthesisResult:
@@ -826,28 +880,19 @@ class KinematicNLP:
             Any other failure (iteration limit, numerical breakdown).
         """
         problem = self.problem
-        start = default_start(problem, self.poses) if start is None else dict(start)
-        _check_start(problem, start, self.poses, complete=False)
-        stats = SolveStats(solver="ipopt", attempts=1)
-        stats.times["build"] = self.build_time
-        with stats.timer("initial_guess"):
-            w0 = self.initial_guess(start)
+        start, stats, w0 = self._begin(start, default_start, complete=False)
         w, status, message = _solve_ipopt(
             self, w0, stats, "kinematic synthesis",
             f"no design within the bounds {problem.bounds} reaches the cylinder "
             f"{problem.workspace.as_dict()} with inverse condition >= {problem.k_min} (locally, "
             f"from {start})")
-        values = problem.full_values(self.design_vector.unscaled(w))
-        result = SynthesisResult(status=status, message=message, stats=stats, problem=problem,
-                                 values=values, start=start)
         with stats.timer("check"):
-            design, ev = _checked_design(problem, values, self.poses, "synth", message)
-            g = _point_values(self.point, design, self.poses)
-        result.design = design
-        result.min_condition = ev.min_condition
-        result.min_margin = _margin_summary(g)
+            values, design, ev, min_margin, active = self._judge(w, "synth", message)
+        result = SynthesisResult(status=status, message=message, stats=stats, problem=problem,
+                                 values=values, start=start, design=design,
+                                 min_condition=ev.min_condition, min_margin=min_margin,
+                                 active=active)
         result.objective = (ev.objective if problem.objective == "length" else ev.min_condition)
-        result.active = _active(problem, values, result.min_margin, ev.min_condition)
         check_status(status, message)
         return result
 
@@ -905,21 +950,6 @@ def _solve_ipopt(nlp, w0: np.ndarray, stats: SolveStats, what: str, infeasible: 
     if not status.is_success:
         raise SolverError(f"{what} failed: {message}", status=status)
     return np.asarray(sol["x"]).ravel(), status, message
-
-
-def _checked_design(problem, values: Mapping[str, float], poses: np.ndarray, suffix: str,
-                    message: str) -> tuple[Design, DesignEvaluation]:
-    """The design at IPOPT's point, validated and judged on the NLP samples with numpy."""
-    try:
-        design = design_with(problem.design, values, name=f"{problem.design.name}-{suffix}")
-    except DesignError as err:
-        raise SolverError(f"IPOPT's point is not a valid design: {err}",
-                          status=Status.NUMERICAL_ERROR) from None
-    ev = evaluate(design, poses, problem.k_min)
-    if not ev.feasible:
-        raise InfeasibleError(f"{message}, but its design fails the numpy check on the NLP "
-                              f"samples: {ev.worst}")
-    return design, ev
 
 
 def latin_hypercube(bounds: Mapping[str, tuple[float, float]], n: int, seed: int) -> np.ndarray:
@@ -1435,7 +1465,7 @@ def _guess_profile(design_values: Mapping[str, float], problem: CycleProblem, pa
     return sd
 
 
-class CycleNLP:
+class CycleNLP(_SynthesisNLP):
     r"""The CasADi/IPOPT transcription of a :class:`CycleProblem`, built once.
 
     Decision vector ``w = (x, u_1 .. u_n, sd^1, ..., sd^m)``: the varied design values, the
@@ -1457,17 +1487,10 @@ class CycleNLP:
 
     def __init__(self, problem: CycleProblem):
         start = time.perf_counter()
-        self.problem = problem
-        design = problem.design
-        self.poses = problem.workspace.samples(1)
-        self.condition_poses = symmetric_samples(problem.workspace, 1)[1]
-        n = self.condition_poses.shape[0]
-        self.point = _point_function(design)
-        coefficients = _cycle_coefficient_function(design)
-        self.design_vector = dv = _DesignVector(problem)
-        x, values = dv.x, dv.values
-        u = ca.MX.sym("u", n)
-        g_kin, lbg, ubg = _kinematic_block(problem.workspace, 1, values, u, problem.k_min, design)
+        g_kin, lbg, ubg = self._kinematic_part(problem, 1, problem.k_min)
+        dv, u = self.design_vector, self.u
+        x, values, n = dv.x, dv.values, u.shape[0]
+        coefficients = _cycle_coefficient_function(problem.design)
         self.n_kinematic = len(lbg)
         dvec = ca.vertcat(*(values[nm] for nm in DESIGN_PATH_VALUES))
         self.paths = problem.tool_paths()
@@ -1513,13 +1536,9 @@ class CycleNLP:
         """Decision vector for starting values: ``u`` as :meth:`KinematicNLP.initial_guess`, the
         path speeds from TOPP-RA on the same grids for the starting design
         (:func:`_guess_profile`)."""
-        problem = self.problem
-        full = problem.base_values
-        full.update(start)
-        x0 = self.design_vector.scaled(full)
-        u0, _ = _condition_guess(problem.design, full, self.condition_poses, problem.k_min)
-        sds = [_guess_profile(full, problem, path, s) for path, s in zip(self.paths, self.grids,
-                                                                          strict=True)]
+        full, x0, u0, _ = self._design_guess(start)
+        sds = [_guess_profile(full, self.problem, path, s)
+               for path, s in zip(self.paths, self.grids, strict=True)]
         return np.concatenate([x0, u0, *sds])
 
     def _split(self, w: np.ndarray) -> list[np.ndarray]:
@@ -1558,35 +1577,25 @@ class CycleNLP:
             Any other failure (iteration limit, numerical breakdown).
         """
         problem = self.problem
-        start = default_cycle_start(problem, self.poses) if start is None else dict(start)
-        _check_start(problem, start, self.poses, complete=True)
-        stats = SolveStats(solver="ipopt", attempts=1)
-        stats.times["build"] = self.build_time
-        with stats.timer("initial_guess"):
-            w0 = self.initial_guess(start)
+        start, stats, w0 = self._begin(start, default_cycle_start, complete=True)
         start_time = float(self.values(w0)[0])
         w, status, message = _solve_ipopt(
             self, w0, stats, "cycle synthesis",
             f"no design within the bounds {problem.bounds} reaches the cylinder "
             f"{problem.workspace.as_dict()} with inverse condition >= {problem.k_min} and follows "
             f"the cycles (locally, from {start})")
-        values = problem.full_values(self.design_vector.unscaled(w))
-        result = CycleResult(status=status, message=message, stats=stats, problem=problem,
-                             values=values, start=start, start_cycle_time=start_time)
         with stats.timer("check"):
-            design, ev = _checked_design(problem, values, self.poses, "cycle", message)
+            values, design, ev, min_margin, active = self._judge(w, "cycle", message)
             out = self.values(w)
-            g = np.asarray(out[1]).ravel()
-            margins = _point_values(self.point, design, self.poses)
-        result.design = design
-        result.cycle_time = float(out[0])
-        result.cycle_times = [float(v) for v in out[2:]]
-        result.profiles = list(zip(self.grids, self._split(w), strict=True))
+        result = CycleResult(status=status, message=message, stats=stats, problem=problem,
+                             values=values, start=start, start_cycle_time=start_time,
+                             design=design, cycle_time=float(out[0]),
+                             cycle_times=[float(v) for v in out[2:]],
+                             profiles=list(zip(self.grids, self._split(w), strict=True)),
+                             binding=self._binding(np.asarray(out[1]).ravel()),
+                             min_condition=ev.min_condition, min_margin=min_margin,
+                             active=active)
         result.solution = {"w": w}
-        result.binding = self._binding(g)
-        result.min_condition = ev.min_condition
-        result.min_margin = _margin_summary(margins)
-        result.active = _active(problem, values, result.min_margin, ev.min_condition)
         if problem.max_length is not None and ev.objective > problem.max_length - 1e-7:
             result.active.append(f"L1 + L2 <= {problem.max_length}")
         check_status(status, message)
