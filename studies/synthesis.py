@@ -427,10 +427,11 @@ def _rectangle(cyl: sy.Cylinder):
                      ec="tab:blue", ls="--", label="prescribed cylinder")
 
 
-def write_outputs(study: dict[str, Any], problem: sy.KinematicProblem, out_dir: str | Path,
-                  *, write) -> dict[str, Path]:
-    """Write ``design.toml``, ``summary.json`` and ``synthesis.png`` with ``write(path, text)``
-    (e.g. an atomic writer); return their paths."""
+def write_outputs(study: dict[str, Any], problem: sy.KinematicProblem | sy.CycleProblem,
+                  out_dir: str | Path, *, write) -> dict[str, Path]:
+    """Write ``design.toml``, ``summary.json`` and the plot (``synthesis.png`` of
+    :func:`plot_study`, or ``cycle.png`` of :func:`plot_cycle_study` for the cycle problem)
+    with ``write(path, text)`` (e.g. an atomic writer); return their paths."""
     import json
 
     out_dir = Path(out_dir)
@@ -438,7 +439,10 @@ def write_outputs(study: dict[str, Any], problem: sy.KinematicProblem, out_dir: 
              "summary": write(out_dir / "summary.json",
                               json.dumps(_clean(study["summary"]), indent=2, allow_nan=False)
                               + "\n")}
-    paths["plot"] = plot_study(study, problem, out_dir / "synthesis.png")
+    if isinstance(problem, sy.CycleProblem):
+        paths["plot"] = plot_cycle_study(study, problem, out_dir / "cycle.png")
+    else:
+        paths["plot"] = plot_study(study, problem, out_dir / "synthesis.png")
     return paths
 
 
@@ -747,18 +751,4 @@ def plot_cycle_study(study: dict[str, Any], problem: sy.CycleProblem, path: Path
     torque.set_title("(c) optimum's joint torques at centre 1")
     fig.savefig(path, dpi=120)
     return path
-
-
-def write_cycle_outputs(study: dict[str, Any], problem: sy.CycleProblem, out_dir: str | Path,
-                        *, write) -> dict[str, Path]:
-    """Write ``design.toml``, ``summary.json`` and ``cycle.png``; return their paths."""
-    import json
-
-    out_dir = Path(out_dir)
-    paths = {"design": write(out_dir / "design.toml", study["result"].design.to_toml()),
-             "summary": write(out_dir / "summary.json",
-                              json.dumps(_clean(study["summary"]), indent=2, allow_nan=False)
-                              + "\n")}
-    paths["plot"] = plot_cycle_study(study, problem, out_dir / "cycle.png")
-    return paths
 

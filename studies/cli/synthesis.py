@@ -121,8 +121,7 @@ def synth(
             raise CliError(f"infeasible: {err}", EXIT_INFEASIBLE) from None
         except SolverError as err:
             raise CliError(f"solver failure ({err.status.value}): {err}", EXIT_SOLVER) from None
-        writer = study.write_cycle_outputs if cycle else study.write_outputs
-        paths = writer(result, pb, out, write=write_atomic)
+        paths = study.write_outputs(result, pb, out, write=write_atomic)
         if as_json:
             typer.echo(json_text(json.loads(paths["summary"].read_text())))
             return
