@@ -6,6 +6,8 @@ Every error a user can provoke with bad input derives from :class:`Hybrid5Error`
 
 from __future__ import annotations
 
+import math
+
 
 class Hybrid5Error(Exception):
     """Base class of every error raised on purpose by hybrid5."""
@@ -41,3 +43,19 @@ class UnreachablePoseError(Hybrid5Error, ValueError):
         self.arm = arm
         self.reason = reason
         self.excess = excess
+
+
+def finite_float(value, what: str) -> float:
+    """``value`` as a finite float; else :class:`InvalidInputError` naming ``what`` and the value.
+
+    A bool or a string is not a number here (``float(True)`` and ``float("1")`` would pass).
+    """
+    if isinstance(value, bool | str):
+        raise InvalidInputError(f"{what} = {value!r}: not a number")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{what} = {value!r}: not a number") from None
+    if not math.isfinite(v):
+        raise InvalidInputError(f"{what} = {value!r}: must be finite")
+    return v

@@ -70,7 +70,7 @@ import numpy as np
 from hybrid5.kinematics import delta, wrist
 from hybrid5.kinematics.design import JOINT_NAMES, Design
 from hybrid5.kinematics.dynamics import DESIGN_PATH_VALUES, Dynamics, design_path_coefficients
-from hybrid5.kinematics.errors import DesignError, InvalidInputError
+from hybrid5.kinematics.errors import DesignError, InvalidInputError, finite_float
 from hybrid5.kinematics.robot import Robot, reachability_margins
 
 from .paths import CYCLE_HALF_WIDTH, CYCLE_RISE, JointPath, standard_cycle
@@ -170,12 +170,7 @@ class Cylinder:
 
     def __post_init__(self):
         for key in ("radius", "height", "z_top"):
-            value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
-                raise InvalidInputError(f"workspace {key} = {value!r}: expected a number (m)")
-            if not math.isfinite(value):
-                raise InvalidInputError(f"workspace {key} = {value!r}: must be finite")
-            object.__setattr__(self, key, float(value))
+            object.__setattr__(self, key, finite_float(getattr(self, key), f"workspace {key}"))
         if self.radius <= 0.0:
             raise InvalidInputError(f"workspace radius = {self.radius!r} m: must be > 0")
         if self.height <= 0.0:

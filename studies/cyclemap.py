@@ -36,9 +36,10 @@ import xarray as xr
 
 from hybrid5.kinematics import Design, InvalidInputError, Robot
 from hybrid5.kinematics.dynamics import Dynamics
+from hybrid5.kinematics.errors import finite_float
 
 from . import sweep
-from .workspace import _finite, default_bounds
+from .workspace import default_bounds
 
 #: Default grid spacing of the cycle centres (m) and their height (m).
 DEFAULT_RESOLUTION = 0.05
@@ -79,10 +80,10 @@ class CycleConfig:
             ``resolution <= 0``, non-finite ``z``, an empty box (the axis named), one bound only,
             ``chunk_size < 1``.
         """
-        res = _finite(resolution, "resolution")
+        res = finite_float(resolution, "resolution")
         if res <= 0:
             raise InvalidInputError(f"resolution = {resolution!r} m: must be > 0")
-        cz = _finite(z, "z")
+        cz = finite_float(z, "z")
         if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
             raise InvalidInputError(f"chunk_size = {chunk_size!r}: must be an integer >= 1")
         if (lower is None) != (upper is None):
@@ -96,7 +97,7 @@ class CycleConfig:
                                     f"{lower.tolist()} and {upper.tolist()}")
         axes = []
         for name, lo, hi in zip(("x", "y"), lower, upper, strict=True):
-            lo, hi = _finite(lo, f"lower bound of {name}"), _finite(hi, f"upper bound of {name}")
+            lo, hi = finite_float(lo, f"lower bound of {name}"), finite_float(hi, f"upper bound of {name}")
             if not hi > lo:
                 raise InvalidInputError(f"empty box: {name} from {lo!r} m to {hi!r} m; the upper "
                                         f"bound must exceed the lower bound")

@@ -64,6 +64,7 @@ import xarray as xr
 
 from hybrid5.kinematics import Design, InvalidInputError, Reason, Robot, delta, wrist
 from hybrid5.kinematics.dynamics import GRAVITY, Dynamics, compile_function
+from hybrid5.kinematics.errors import finite_float
 
 from . import sweep
 
@@ -112,16 +113,6 @@ AXIS_NAMES = ("x", "y", "z")
 # --- grid and configuration ----------------------------------------------------------------------
 
 
-def _finite(value, what: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"{what} = {value!r}: not a number") from None
-    if not math.isfinite(v):
-        raise InvalidInputError(f"{what} = {value!r}: must be finite")
-    return v
-
-
 @dataclass(frozen=True)
 class Grid:
     """A regular grid of tool-tip positions: nodes ``lower + resolution * k`` along each axis.
@@ -150,12 +141,12 @@ class Grid:
             Non-finite bounds, ``resolution <= 0``, an empty box (``upper <= lower`` on an
             axis, named) or more than :data:`MAX_POINTS` nodes.
         """
-        res = _finite(resolution, "resolution")
+        res = finite_float(resolution, "resolution")
         if res <= 0:
             raise InvalidInputError(f"resolution = {resolution!r} m: must be > 0")
-        lo = [_finite(v, f"lower bound of {a}") for v, a in zip(_three(lower, "lower"), AXIS_NAMES,
+        lo = [finite_float(v, f"lower bound of {a}") for v, a in zip(_three(lower, "lower"), AXIS_NAMES,
                                                                  strict=True)]
-        hi = [_finite(v, f"upper bound of {a}") for v, a in zip(_three(upper, "upper"), AXIS_NAMES,
+        hi = [finite_float(v, f"upper bound of {a}") for v, a in zip(_three(upper, "upper"), AXIS_NAMES,
                                                                  strict=True)]
         for a, lv, hv in zip(AXIS_NAMES, lo, hi, strict=True):
             if not hv > lv:
@@ -241,13 +232,13 @@ class WorkspaceConfig:
             one of ``lower``/``upper`` given.
         """
         lim = robot.design.limits
-        a = _finite(alpha, "alpha")
+        a = finite_float(alpha, "alpha")
         if not lim.alpha_min <= a <= lim.alpha_max:
             raise InvalidInputError(f"alpha = {a!r} rad is outside the design's swing range "
                                     f"[{lim.alpha_min!r}, {lim.alpha_max!r}] rad")
-        b = _finite(beta, "beta")
-        step = _finite(swing_step, "swing_step")
-        tol = _finite(swing_tol, "swing_tol")
+        b = finite_float(beta, "beta")
+        step = finite_float(swing_step, "swing_step")
+        tol = finite_float(swing_tol, "swing_tol")
         if not step > 0:
             raise InvalidInputError(f"swing_step = {swing_step!r} rad: must be > 0")
         if not 0 < tol < step:
@@ -258,7 +249,7 @@ class WorkspaceConfig:
         if (lower is None) != (upper is None):
             raise InvalidInputError("lower and upper: give both bounds or neither")
         if lower is None:
-            res = _finite(resolution, "resolution")
+            res = finite_float(resolution, "resolution")
             if res <= 0:
                 raise InvalidInputError(f"resolution = {resolution!r} m: must be > 0")
             grid = default_bounds(robot, a, b, res)
@@ -682,8 +673,8 @@ class WorkspaceSummary:
 
 def region_mask_thresholds(k_min: float, a_req: float) -> tuple[float, float]:
     """Validate the region thresholds: ``0 <= k_min <= 1``, ``a_req >= 0`` (m/s²), finite."""
-    k = _finite(k_min, "k_min")
-    a = _finite(a_req, "a_req")
+    k = finite_float(k_min, "k_min")
+    a = finite_float(a_req, "a_req")
     if not 0 <= k <= 1:
         raise InvalidInputError(f"k_min = {k_min!r}: must lie in [0, 1]")
     if a < 0:

@@ -56,6 +56,8 @@ def test_samples_cover_the_cylinder_and_nest():
     ((0.3, -0.1, -0.7), "height = -0.1 m: must be > 0"),
     ((0.3, 0.2, 0.1), "z_top = 0.1 m: must be < 0"),
     ((math.nan, 0.2, -0.7), "radius = nan: must be finite"),
+    ((True, 0.2, -0.7), "radius = True: not a number"),
+    ((0.3, "0.2", -0.7), "height = '0.2': not a number"),
 ])
 def test_impossible_workspace_is_refused(args, match):
     with pytest.raises(InvalidInputError, match=match):
