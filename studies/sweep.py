@@ -36,6 +36,8 @@ import numpy as np
 
 from hybrid5.kinematics.errors import Hybrid5Error, InvalidInputError
 
+from ._files import atomic_path
+
 MANIFEST = "manifest.json"
 CHUNK_PATTERN = "chunk-{index:06d}.npz"
 #: Seconds to wait for an existing scheduler to answer before giving up.
@@ -117,17 +119,8 @@ def chunk_path(workdir: Path, index: int) -> Path:
 
 
 def _write_npz_atomic(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            np.savez(handle, **arrays)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    with atomic_path(path) as tmp, open(tmp, "wb") as handle:  # a path would get ".npz" added
+        np.savez(handle, **arrays)
 
 
 def prepare_workdir(workdir: str | Path, stamp: str, n_chunks: int) -> list[int]:

@@ -51,7 +51,6 @@ from __future__ import annotations
 
 import functools
 import math
-import os
 import tempfile
 import threading
 from dataclasses import asdict, dataclass
@@ -67,6 +66,7 @@ from hybrid5.kinematics.dynamics import GRAVITY, Dynamics, compile_function
 from hybrid5.kinematics.errors import finite_float
 
 from . import sweep
+from ._files import atomic_path
 
 #: Default thresholds of the derived region: inverse condition number and a_max (m/s²).
 DEFAULT_K_MIN = 0.3
@@ -553,18 +553,10 @@ def workspace_map(design: Design, config: WorkspaceConfig, *, workdir: str | Pat
 
 
 def write_netcdf(ds, path: str | Path) -> Path:
-    """Write a map to netCDF atomically (temporary file in the same folder, then rename)."""
+    """Write a map to netCDF atomically (:func:`hybrid5.studies._files.atomic_path`)."""
     path = Path(path)
-    if not path.parent.is_dir():
-        raise InvalidInputError(f"output folder {str(path.parent)!r} of {str(path)!r} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         ds.to_netcdf(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path
 
 

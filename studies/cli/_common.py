@@ -19,8 +19,6 @@ import inspect
 import io
 import json
 import math
-import os
-import tempfile
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +28,7 @@ import numpy as np
 import typer
 
 from hybrid5.kinematics import Design, DesignError, InvalidInputError, Robot, UnreachablePoseError
+from hybrid5.studies._files import atomic_path
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -249,31 +248,14 @@ def json_number(value: float) -> float | None:
 
 
 def write_atomic(path: Path, text: str) -> Path:
-    """Write ``text`` to ``path`` all at once: temp file in the same folder, then rename.
+    """Write ``text`` to ``path`` all at once (:func:`hybrid5.studies._files.atomic_path`).
 
-    On any error the temporary file is removed and ``path`` is left as it was (absent or with
-    its previous content). The folder must exist.
+    On any error ``path`` is left as it was (absent or with its previous content). The folder
+    must exist.
     """
     path = Path(path)
-    folder = path.parent
-    if not folder.is_dir():
-        raise CliError(f"output folder {str(folder)!r} of {str(path)!r} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    if not path.parent.is_dir():
+        raise CliError(f"output folder {str(path.parent)!r} of {str(path)!r} does not exist")
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8", newline="")
     return path
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
