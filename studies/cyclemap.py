@@ -25,7 +25,6 @@ from __future__ import annotations
 import enum
 import functools
 import math
-import tempfile
 import threading
 from dataclasses import asdict, dataclass
 from importlib.metadata import version
@@ -213,12 +212,9 @@ def cycle_map(design: Design, config: CycleConfig, *, solver=topp_cycle_times,
              for i in range(0, len(centres), config.chunk_size)]
     name = f"{getattr(solver, '__module__', '?')}.{getattr(solver, '__qualname__', repr(solver))}"
     stamp = sweep.fingerprint("cyclemap", toml, asdict(config), name, version("hybrid5"))
-    with tempfile.TemporaryDirectory(prefix="hybrid5-cyclemap-") as scratch:
-        folder = Path(workdir) if workdir is not None else Path(scratch)
-        sweep.run_sweep(_cycle_chunk, specs, folder, stamp=stamp, client=client,
-                        scheduler=scheduler, n_workers=n_workers, processes=processes,
-                        progress=progress, description="cyclemap", on_saved=on_saved)
-        chunks = sweep.load_chunks(folder, len(specs))
+    _, chunks = sweep.run_and_load(_cycle_chunk, specs, workdir, stamp=stamp, client=client,
+                                   scheduler=scheduler, n_workers=n_workers, processes=processes,
+                                   progress=progress, description="cyclemap", on_saved=on_saved)
     shape = (len(config.cx), len(config.cy))
     times = np.concatenate([c["cycle_time"] for c in chunks]).reshape(shape)
     status = np.concatenate([c["status"] for c in chunks]).reshape(shape)

@@ -14,8 +14,9 @@ A *sweep* is a list of picklable chunk specifications and a top-level function
 
 Running the same sweep again after an interruption therefore computes exactly the missing chunks:
 nothing already saved is computed twice and nothing saved is lost. :func:`load_chunks` reads the
-results back in chunk order. The workspace and cycle-time maps (:mod:`.workspace`,
-:mod:`.cyclemap`) are built on it; any other study with independent chunks can be.
+results back in chunk order; :func:`run_and_load` does both. The workspace and cycle-time maps
+(:mod:`.workspace`, :mod:`.cyclemap`) and the synthesis sweeps are built on it; any other study
+with independent chunks can be.
 """
 
 from __future__ import annotations
@@ -315,3 +316,25 @@ def load_chunks(workdir: str | Path, n_chunks: int) -> list[dict[str, np.ndarray
         with np.load(path) as data:
             out.append({k: data[k] for k in data.files})
     return out
+
+
+def run_and_load(function: Callable[[Any], dict[str, np.ndarray]], specs: Sequence[Any],
+                 workdir: str | Path | None, **options) -> tuple[SweepReport,
+                                                             list[dict[str, np.ndarray]]]:
+    """:func:`run_sweep` (``options`` are its keywords), then :func:`load_chunks`.
+
+    With ``workdir=None`` the chunks go to a temporary folder removed afterwards (nothing to
+    resume from); otherwise the sweep resumes from and stays in ``workdir``.
+
+    Returns
+    -------
+    report : SweepReport
+    chunks : list of dict
+        Every chunk's arrays, in the order of ``specs``.
+    """
+    specs = list(specs)
+    with contextlib.ExitStack() as stack:
+        folder = Path(workdir) if workdir is not None else Path(stack.enter_context(
+            tempfile.TemporaryDirectory(prefix="hybrid5-sweep-")))
+        report = run_sweep(function, specs, folder, **options)
+        return report, load_chunks(folder, len(specs))

@@ -182,9 +182,8 @@ def run_sweep(problem: sy.KinematicProblem, points: int, workdir: Path, client) 
     specs = [{**base, "values": grid[i:i + SWEEP_CHUNK]} for i in range(0, len(grid), SWEEP_CHUNK)]
     stamp = sweep.fingerprint("synthesis-sweep", {k: v for k, v in base.items()}, points,
                               version("hybrid5"))
-    report = sweep.run_sweep(_sweep_chunk, specs, workdir, stamp=stamp, client=client,
-                             progress=False, description="synthesis-sweep")
-    chunks = sweep.load_chunks(workdir, len(specs))
+    report, chunks = sweep.run_and_load(_sweep_chunk, specs, workdir, stamp=stamp, client=client,
+                                        progress=False, description="synthesis-sweep")
     feasible = np.concatenate([c["feasible"] for c in chunks])
     objective = np.concatenate([c["objective"] for c in chunks])
     cond = np.concatenate([c["min_condition"] for c in chunks])
@@ -564,9 +563,8 @@ def run_cycle_sweep(problem: sy.CycleProblem, points: int, workdir: Path, client
     specs = [{**base, "values": grid[i:i + CYCLE_SWEEP_CHUNK]}
              for i in range(0, len(grid), CYCLE_SWEEP_CHUNK)]
     stamp = sweep.fingerprint("cycle-sweep", base, points, version("hybrid5"))
-    report = sweep.run_sweep(_cycle_sweep_chunk, specs, workdir, stamp=stamp, client=client,
-                             progress=False, description="cycle-sweep")
-    chunks = sweep.load_chunks(workdir, len(specs))
+    report, chunks = sweep.run_and_load(_cycle_sweep_chunk, specs, workdir, stamp=stamp,
+                                        client=client, progress=False, description="cycle-sweep")
     feasible = np.concatenate([c["feasible"] for c in chunks])
     times = np.concatenate([c["cycle_time"] for c in chunks])
     out = {"points": points, "n_designs": len(grid), "n_feasible": int(feasible.sum()),

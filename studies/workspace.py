@@ -51,7 +51,6 @@ from __future__ import annotations
 
 import functools
 import math
-import tempfile
 import threading
 from dataclasses import asdict, dataclass
 from importlib.metadata import version
@@ -530,12 +529,9 @@ def workspace_map(design: Design, config: WorkspaceConfig, *, workdir: str | Pat
     specs = [_ChunkSpec(toml, config, start, min(start + config.chunk_size, grid.size), jit)
              for start in range(0, grid.size, config.chunk_size)]
     stamp = sweep.fingerprint("workspace", toml, config.as_dict(), version("hybrid5"))
-    with tempfile.TemporaryDirectory(prefix="hybrid5-workspace-") as scratch:
-        folder = Path(workdir) if workdir is not None else Path(scratch)
-        sweep.run_sweep(_map_chunk, specs, folder, stamp=stamp, client=client,
-                        scheduler=scheduler, n_workers=n_workers, processes=processes,
-                        progress=progress, description="workspace", on_saved=on_saved)
-        chunks = sweep.load_chunks(folder, len(specs))
+    _, chunks = sweep.run_and_load(_map_chunk, specs, workdir, stamp=stamp, client=client,
+                                   scheduler=scheduler, n_workers=n_workers, processes=processes,
+                                   progress=progress, description="workspace", on_saved=on_saved)
     data = {name: np.concatenate([c[name] for c in chunks]).reshape(grid.shape)
             for name in FIELDS}
     x, y, z = grid.axes

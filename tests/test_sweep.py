@@ -54,6 +54,25 @@ def test_results_and_files(client, tmp_path):
     assert not list(tmp_path.glob(".*.tmp"))  # no temporary file left behind
 
 
+def test_run_and_load_in_a_temporary_folder_or_a_kept_one(client, tmp_path, monkeypatch):
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # where the temporary folder goes
+    stamp = sweep.fingerprint("squares", SPECS)
+    report, chunks = sweep.run_and_load(square_chunk, SPECS, None, stamp=stamp, client=client,
+                                        progress=False)
+    assert sorted(report.computed) == SPECS
+    assert [int(c["seed"]) for c in chunks] == SPECS
+    assert list(tmp_path.iterdir()) == []  # the temporary folder is gone
+    kept = tmp_path / "kept"
+    sweep.run_and_load(square_chunk, SPECS, kept, stamp=stamp, client=client, progress=False)
+    again, chunks_again = sweep.run_and_load(square_chunk, SPECS, kept, stamp=stamp,
+                                             client=client, progress=False)
+    assert again.computed == ()  # resumed from the kept folder: nothing recomputed
+    for a, b in zip(chunks, chunks_again, strict=True):
+        np.testing.assert_array_equal(a["square"], b["square"])
+
+
 def test_interrupted_run_resumes_without_recomputing(client, tmp_path):
     stamp = sweep.fingerprint("squares", SPECS)
     reference = tmp_path / "reference"
