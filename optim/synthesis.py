@@ -301,8 +301,51 @@ def design_with(design: Design, values: Mapping[str, float], *, name: str | None
     return Design.from_dict(data, source=f"{data['name']} (synthesis)")
 
 
+class _Problem:
+    """Checks and values the two synthesis problems share (frozen dataclasses with the fields
+    ``design``, ``workspace``, ``k_min``, ``vary`` and ``bounds``)."""
+
+    def _check_common(self) -> tuple[str, ...]:
+        """Check the shared fields, normalise ``vary``, ``bounds`` and ``k_min``; return ``vary``.
+
+        Raises
+        ------
+        InvalidInputError
+            Wrong types, an unknown variable, bad bounds, ``k_min`` outside [0, 1), or a swing
+            range without alpha = 0 (the prescribed workspace's).
+        """
+        if not isinstance(self.design, Design):
+            raise InvalidInputError(f"design: expected a Design, got {type(self.design).__name__}")
+        if not isinstance(self.workspace, Cylinder):
+            raise InvalidInputError(f"workspace: expected a Cylinder, got "
+                                    f"{type(self.workspace).__name__}")
+        vary = parse_vary(self.vary)
+        object.__setattr__(self, "vary", vary)
+        object.__setattr__(self, "bounds", _check_bounds(vary, self.bounds))
+        k = finite_float(self.k_min, "k_min")
+        if not 0.0 <= k < 1.0:
+            raise InvalidInputError(f"k_min = {self.k_min!r}: must lie in [0, 1)")
+        object.__setattr__(self, "k_min", k)
+        lim = self.design.limits
+        if not lim.alpha_min <= 0.0 <= lim.alpha_max:
+            raise InvalidInputError(f"the prescribed workspace has alpha = 0, outside the swing "
+                                    f"range [{lim.alpha_min!r}, {lim.alpha_max!r}] rad")
+        return vary
+
+    @property
+    def base_values(self) -> dict[str, float]:
+        """Every variable's value in the base design."""
+        return _base_values(self.design)
+
+    def full_values(self, x: Sequence[float]) -> dict[str, float]:
+        """Every variable's value, with ``x`` (in the order of :attr:`vary`) replacing the base."""
+        out = self.base_values
+        out.update({n: float(v) for n, v in zip(self.vary, x, strict=True)})
+        return out
+
+
 @dataclass(frozen=True)
-class KinematicProblem:
+class KinematicProblem(_Problem):
     """The kinematic synthesis problem (see the module docstring).
 
     Parameters
@@ -333,24 +376,13 @@ class KinematicProblem:
     total_length: float | None = None
 
     def __post_init__(self):
-        if not isinstance(self.design, Design):
-            raise InvalidInputError(f"design: expected a Design, got {type(self.design).__name__}")
-        if not isinstance(self.workspace, Cylinder):
-            raise InvalidInputError(f"workspace: expected a Cylinder, got "
-                                    f"{type(self.workspace).__name__}")
-        vary = parse_vary(self.vary)
+        vary = self._check_common()
         if "gear" in vary:
             raise InvalidInputError("vary: 'gear' has no effect on the kinematic problem (it only "
                                     "enters the dynamics); use the cycle problem to size it")
-        object.__setattr__(self, "vary", vary)
-        object.__setattr__(self, "bounds", _check_bounds(vary, self.bounds))
         if self.objective not in OBJECTIVES:
             raise InvalidInputError(f"objective = {self.objective!r}: expected one of "
                                     f"{list(OBJECTIVES)}")
-        k = float(self.k_min)
-        if not (math.isfinite(k) and 0.0 <= k < 1.0):
-            raise InvalidInputError(f"k_min = {self.k_min!r}: must lie in [0, 1)")
-        object.__setattr__(self, "k_min", k)
         if self.objective == "conditioning":
             if self.total_length is None or not (math.isfinite(self.total_length)
                                                  and self.total_length > 0):
@@ -359,25 +391,10 @@ class KinematicProblem:
             if "L1" not in vary and "L2" not in vary:
                 raise InvalidInputError("objective 'conditioning' with L1 + L2 fixed needs L1 or "
                                         "L2 among the varied variables")
-        lim = self.design.limits
-        if not lim.alpha_min <= 0.0 <= lim.alpha_max:
-            raise InvalidInputError(f"the prescribed workspace has alpha = 0, outside the swing "
-                                    f"range [{lim.alpha_min!r}, {lim.alpha_max!r}] rad")
-
-    @property
-    def base_values(self) -> dict[str, float]:
-        """Every variable's value in the base design."""
-        return _base_values(self.design)
 
     def objective_value(self, values: Mapping[str, float]) -> float:
         """``L1 + L2`` (m) of a full value dictionary (``objective="length"``)."""
         return float(values["L1"] + values["L2"])
-
-    def full_values(self, x: Sequence[float]) -> dict[str, float]:
-        """Every variable's value, with ``x`` (in the order of :attr:`vary`) replacing the base."""
-        out = self.base_values
-        out.update({n: float(v) for n, v in zip(self.vary, x, strict=True)})
-        return out
 
     def as_dict(self) -> dict[str, Any]:
         return {"problem": "kinematic", "design": self.design.name,
@@ -1100,7 +1117,7 @@ def default_centres(workspace: Cylinder) -> tuple[tuple[float, float, float], ..
 
 
 @dataclass(frozen=True)
-class CycleProblem:
+class CycleProblem(_Problem):
     r"""The cycle (co-design) synthesis problem: the fastest standard cycle under the kinematic
     constraints of :class:`KinematicProblem`.
 
@@ -1142,18 +1159,7 @@ class CycleProblem:
     objective = "cycle"
 
     def __post_init__(self):
-        if not isinstance(self.design, Design):
-            raise InvalidInputError(f"design: expected a Design, got {type(self.design).__name__}")
-        if not isinstance(self.workspace, Cylinder):
-            raise InvalidInputError(f"workspace: expected a Cylinder, got "
-                                    f"{type(self.workspace).__name__}")
-        vary = parse_vary(self.vary)
-        object.__setattr__(self, "vary", vary)
-        object.__setattr__(self, "bounds", _check_bounds(vary, self.bounds))
-        k = float(self.k_min)
-        if not (math.isfinite(k) and 0.0 <= k < 1.0):
-            raise InvalidInputError(f"k_min = {self.k_min!r}: must lie in [0, 1)")
-        object.__setattr__(self, "k_min", k)
+        vary = self._check_common()
         n = self.n_gridpoints
         if isinstance(n, bool) or not isinstance(n, int) or not 10 <= n <= 400:
             raise InvalidInputError(f"n_gridpoints = {n!r}: expected an integer in [10, 400]")
@@ -1181,21 +1187,6 @@ class CycleProblem:
             if "L1" not in vary and "L2" not in vary:
                 raise InvalidInputError("max_length: L1 + L2 is fixed (neither L1 nor L2 varies)")
             object.__setattr__(self, "max_length", cap)
-        lim = self.design.limits
-        if not lim.alpha_min <= 0.0 <= lim.alpha_max:
-            raise InvalidInputError(f"the prescribed workspace has alpha = 0, outside the swing "
-                                    f"range [{lim.alpha_min!r}, {lim.alpha_max!r}] rad")
-
-    @property
-    def base_values(self) -> dict[str, float]:
-        """Every variable's value in the base design."""
-        return _base_values(self.design)
-
-    def full_values(self, x: Sequence[float]) -> dict[str, float]:
-        """Every variable's value, with ``x`` (in the order of :attr:`vary`) replacing the base."""
-        out = self.base_values
-        out.update({n: float(v) for n, v in zip(self.vary, x, strict=True)})
-        return out
 
     def tool_paths(self) -> list:
         """The standard cycle (:func:`hybrid5.optim.paths.standard_cycle`) at each centre."""
