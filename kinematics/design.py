@@ -9,6 +9,7 @@ name, ``Design.load(path)`` reads any file.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import tomllib
 from dataclasses import asdict, dataclass, fields
@@ -351,6 +352,12 @@ class Design:
                         if isinstance(value, list) else repr(float(value)))
                 lines.append(f"{key} = {text}")
         return "\n".join(lines) + "\n"
+
+    @property
+    def digest(self) -> str:
+        """SHA-256 (hex) of :meth:`to_toml`: equal designs have equal digests, any change of a
+        value changes it. Names the design in file metadata and keys compiled-code caches."""
+        return hashlib.sha256(self.to_toml().encode()).hexdigest()
 
     def save(self, path: str | Path) -> Path:
         """Write the design as TOML to ``path`` atomically (:func:`.files.write_text`); return it."""
