@@ -20,8 +20,18 @@ closed again by equality constraints:
   site :math:`C_i = O_3 + r u_i`; their softness is ``solref``/``solimp`` (defaults chosen near
   hard for validation: ``timeconst`` 1 ms at a 0.1 ms step, impedance 0.9999).
 * rotor inertia: joint ``armature`` :math:`N_j^2 J_j`; viscous friction: joint ``damping``;
-  Coulomb friction: joint ``frictionloss`` (MuJoCo's soft dry friction); five ``motor``
-  actuators with unit gear apply the joint-side torques.
+  Coulomb friction: joint ``frictionloss`` (MuJoCo's soft dry friction).
+* drives: five ``motor`` actuators with ``gear`` :math:`N_j`, so that ``ctrl`` is the motor
+  torque (:meth:`MujocoModel.ctrl` converts joint-side torques); ``ctrlrange`` and
+  ``forcerange`` :math:`\pm` ``motor_peak_torque`` and the joint's ``actuatorfrcrange``
+  :math:`\pm N_j\,` ``motor_peak_torque`` (``Drives.peak_torque``): MuJoCo saturates a drive
+  where the real one does.
+* joint ranges: ``theta1..3`` in ``[theta_min, theta_max]``, ``alpha`` in
+  ``[alpha_min, alpha_max]`` (``Design.limits``; the roll is unlimited); MuJoCo's limit
+  constraints act only once a joint leaves its range, so inside it the model is unchanged.
+* a keyframe ``home`` at the reference posture, at rest (``mj_resetDataKeyframe``).
+* contacts off by default; with ``floor`` a plane at that height (m) that the moving bodies'
+  geoms collide with (and not with each other), e.g. a table under the tool.
 
 The model is written assembled at a reference joint vector (default: the symmetric posture in
 the middle of the drive range); hinge and slide ``ref`` values make MuJoCo's joint values equal
@@ -124,6 +134,9 @@ class MujocoModel:
         Integration step (s) of the model's ``<option>``.
     solref, solimp : tuples
         Softness of the loop-closure constraints (MuJoCo's ``solref``, ``solimp``).
+    floor : float, optional
+        Height (m, world z) of a contact plane, e.g. a table under the tool; default none and
+        contacts off.
 
     Attributes
     ----------
@@ -132,7 +145,7 @@ class MujocoModel:
     """
 
     def __init__(self, design: Design, *, q_ref=None, timestep: float = DEFAULT_TIMESTEP,
-                 solref=DEFAULT_SOLREF, solimp=DEFAULT_SOLIMP):
+                 solref=DEFAULT_SOLREF, solimp=DEFAULT_SOLIMP, floor: float | None = None):
         if not isinstance(design, Design):
             raise InvalidInputError(f"design: expected a Design, got {type(design).__name__}")
         if not (np.isfinite(timestep) and timestep > 0):
@@ -146,6 +159,9 @@ class MujocoModel:
         self.q_ref = rows[0]
         self.timestep = float(timestep)
         self.solref, self.solimp = tuple(solref), tuple(solimp)
+        if floor is not None and not np.isfinite(floor):
+            raise InvalidInputError(f"floor = {floor!r}: must be a finite height (m) or None")
+        self.floor = None if floor is None else float(floor)
         self.xml = self._build_xml()
 
     def __repr__(self) -> str:
@@ -174,18 +190,26 @@ class MujocoModel:
                 f"twice the tool's transverse inertia {tool_transverse!r} (kg m^2, payload "
                 f"included): no rigid body has it")
 
+        lim = d.limits
+        ranges = [(lim.theta_min, lim.theta_max)] * 3 + [(lim.alpha_min, lim.alpha_max), None]
+        peak = dr.peak_torque
+
         def joint_attrs(j):
-            return (f'armature="{armature[j]!r}" damping="{float(dr.viscous_friction[j])!r}" '
-                    f'frictionloss="{float(dr.coulomb_friction[j])!r}"')
+            limits = "" if ranges[j] is None else f'range="{_fmt(ranges[j])}" '
+            return (f'{limits}armature="{armature[j]!r}" '
+                    f'damping="{float(dr.viscous_friction[j])!r}" '
+                    f'frictionloss="{float(dr.coulomb_friction[j])!r}" '
+                    f'actuatorfrcrange="{_fmt([-peak[j], peak[j]])}"')
 
         lines = [
             f'<mujoco model="hybrid5 {d.name}">',
             '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
             f'  <option timestep="{self.timestep!r}" gravity="0 0 {-GRAVITY!r}" '
             'integrator="RK4">',
-            '    <flag contact="disable"/>',
+            *([] if self.floor is not None else ['    <flag contact="disable"/>']),
             '  </option>',
-            '  <default><geom contype="0" conaffinity="0" rgba="0.7 0.7 0.75 1"/></default>',
+            # moving geoms collide with the floor only (contype 2 meets its conaffinity 2)
+            '  <default><geom contype="2" conaffinity="0" rgba="0.7 0.7 0.75 1"/></default>',
             # for viewing only: a light sky, a bright headlight, a light from the side
             '  <visual><headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/></visual>',
             '  <asset><texture type="skybox" builtin="gradient" rgb1="1 1 1" rgb2="0.75 0.8 0.88" '
@@ -193,8 +217,18 @@ class MujocoModel:
             '  <worldbody>',
             '    <light pos="0 0 1.5" dir="0 0 -1"/>',
             '    <light pos="1.5 -1.5 0" dir="-1 1 -0.5" diffuse="0.4 0.4 0.4"/>',
-            f'    <geom name="base" type="cylinder" size="{g.R * 1.2!r} 0.01" pos="0 0 0.01"/>',
+            f'    <geom name="base" type="cylinder" size="{g.R * 1.2!r} 0.01" pos="0 0 0.01" '
+            'contype="0"/>',
+            *([] if self.floor is None else [
+                f'    <geom name="floor" type="plane" size="1 1 0.01" pos="0 0 {self.floor!r}" '
+                'contype="1" conaffinity="2" rgba="0.85 0.85 0.8 1"/>']),
         ]
+        motor_range = [(-t, t) for t in dr.motor_peak_torque]
+        # qpos at the reference posture, in MuJoCo's tree order: per arm its hinge and ball
+        # (identity: the forearm is written along its reference direction), then the platform
+        # slides and the wrist hinges
+        home = [v for i in range(3) for v in (q_ref[i], 1.0, 0.0, 0.0, 0.0)]
+        home += [*p_ref, q_ref[3], q_ref[4]]
         platform_c = []
         for i in range(3):
             c, s = delta.ARM_DIRECTIONS[i]
@@ -255,8 +289,13 @@ class MujocoModel:
               f'solimp="{_fmt(self.solimp)}"/>' for i in range(3)),
             '  </equality>',
             '  <actuator>',
-            *(f'    <motor name="{n}" joint="{n}" gear="1"/>' for n in JOINT_NAMES),
+            *(f'    <motor name="{n}" joint="{n}" gear="{float(dr.gear_ratio[j])!r}" '
+              f'ctrlrange="{_fmt(motor_range[j])}" forcerange="{_fmt(motor_range[j])}"/>'
+              for j, n in enumerate(JOINT_NAMES)),
             '  </actuator>',
+            '  <keyframe>',
+            f'    <key name="home" qpos="{_fmt(home)}"/>',
+            '  </keyframe>',
             '</mujoco>',
         ]
         return "\n".join(lines) + "\n"
@@ -278,6 +317,11 @@ class MujocoModel:
         m = self.model
         return {m.joint(j).name: (int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j]))
                 for j in range(m.njnt)}
+
+    def ctrl(self, tau) -> np.ndarray:
+        r"""MuJoCo ``ctrl`` (motor torques, N·m) of joint-side torques ``tau`` (N·m), (5,) or
+        (N, 5): :math:`\tau_j / N_j`, since each actuator's ``gear`` is the gear ratio."""
+        return np.asarray(tau, dtype=float) / self.design.drives.gear_ratio
 
     @property
     def actuated_dofs(self) -> np.ndarray:
@@ -423,7 +467,7 @@ def simulate_feedforward(model: MujocoModel, plan, duration: float, dynamics) ->
     data = mujoco.MjData(m)
     dt = m.opt.timestep
     steps = max(1, round(duration / dt))
-    ctrl = dynamics.inverse_dynamics(*plan((np.arange(steps) + 0.5) * dt))
+    ctrl = model.ctrl(dynamics.inverse_dynamics(*plan((np.arange(steps) + 0.5) * dt)))
     q0, qd0, _ = plan(np.zeros(1))
     start = model.state(q0[0], qd0[0])
     data.qpos[:], data.qvel[:] = start.qpos, start.qvel

@@ -139,3 +139,63 @@ def test_feedforward_tracking(robot, dyn, mj):
     assert np.abs(ctrl[:, :3]).max() > 10.0  # a real dynamic move, tens of N·m
     assert run.joint_error.max() < 1e-6
     assert run.tool_error.max() < 1e-6
+
+
+def test_model_for_real_use(design, robot, mj):
+    """Joint ranges, drives (gear, ctrlrange, forcerange, joint-side saturation), a home keyframe."""
+    m = mj.model
+    lim, dr = design.limits, design.drives
+    ranges = {f"theta{i}": (lim.theta_min, lim.theta_max) for i in (1, 2, 3)}
+    ranges["alpha"] = (lim.alpha_min, lim.alpha_max)
+    for name, (low, high) in ranges.items():
+        joint = m.joint(name)
+        assert joint.limited[0] == 1
+        np.testing.assert_array_equal(joint.range, [low, high])
+    assert m.joint("beta").limited[0] == 0
+    for j, name in enumerate(("theta1", "theta2", "theta3", "alpha", "beta")):
+        act = m.actuator(name)
+        assert act.gear[0] == dr.gear_ratio[j]
+        np.testing.assert_array_equal(act.ctrlrange, [-dr.motor_peak_torque[j],
+                                                      dr.motor_peak_torque[j]])
+        np.testing.assert_array_equal(act.forcerange, act.ctrlrange)
+        np.testing.assert_allclose(m.jnt_actfrcrange[m.joint(name).id],
+                                   [-dr.peak_torque[j], dr.peak_torque[j]], rtol=1e-15)
+    data = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, data, m.key("home").id)
+    mujoco.mj_forward(m, data)
+    assert np.abs(data.efc_pos).max() < 1e-12  # the loops are closed at home
+    np.testing.assert_allclose(mj.joints(data.qpos, data.qvel)[0], mj.q_ref, atol=1e-15)
+    np.testing.assert_allclose(data.site("tip").xpos, robot.fk(mj.q_ref)[:3], atol=1e-13)
+    # a command beyond the drives' range is saturated at the motor's peak torque, like the drive
+    data.ctrl[:] = 10 * mj.ctrl(dr.peak_torque)
+    mujoco.mj_forward(m, data)
+    np.testing.assert_allclose(data.qfrc_actuator[mj.actuated_dofs], dr.peak_torque, rtol=1e-12)
+
+
+def test_joint_range_acts_outside_it(design, mj):
+    """Inside its range a joint meets no limit constraint; past theta_max one acts against it."""
+    m, data = mj.model, mujoco.MjData(mj.model)
+    mujoco.mj_resetDataKeyframe(m, data, m.key("home").id)
+    mujoco.mj_forward(m, data)
+    assert not (data.efc_type == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT).any()
+    data.qpos[mj.addresses["theta1"][0]] = design.limits.theta_max + 0.01
+    mujoco.mj_forward(m, data)
+    assert (data.efc_type == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT).sum() == 1
+
+
+def test_floor_contacts(design, robot, mj):
+    """Contacts are off by default; with a floor, the tool touches it and nothing else does."""
+    tip_z = robot.fk(mj.q_ref)[2]
+    assert mj.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    with pytest.raises(InvalidInputError, match="floor"):
+        MujocoModel(design, floor=float("nan"))
+    for floor, touching in ((tip_z + 0.01, True), (tip_z - 0.01, False)):
+        m = MujocoModel(design, floor=floor).model
+        data = mujoco.MjData(m)
+        mujoco.mj_resetDataKeyframe(m, data, m.key("home").id)
+        mujoco.mj_forward(m, data)
+        bodies = {m.body(m.geom_bodyid[g]).name for c in data.contact[:data.ncon]
+                  for g in (c.geom1, c.geom2)}
+        assert (data.ncon > 0) == touching
+        if touching:
+            assert bodies == {"world", "tool"}
