@@ -42,9 +42,21 @@ def interval_times(delta, sd_left, sd_right):
 
 
 def sample_times(duration: float, rate: float) -> np.ndarray:
-    """Times ``0, 1/rate, 2/rate, ...`` (s) up to ``duration``, which is always the last one."""
-    r = float(rate)
+    """The sampling grid of a motion: ``t_k = k / rate`` (s), ``k = 0..K``, exactly uniform.
+
+    ``K = ceil(duration * rate)`` (a duration within 1e-9 of a period of a grid time ends
+    there), so the last sample is the first grid time at or after the end of the motion; a
+    motion sampled there holds its final state (at rest) to fill the last period. A controller
+    reading the samples at ``rate`` then sees one period everywhere.
+
+    Raises
+    ------
+    InvalidInputError
+        ``rate`` not finite and > 0, or ``duration`` not finite and >= 0.
+    """
+    r, d = float(rate), float(duration)
     if not (math.isfinite(r) and r > 0.0):
         raise InvalidInputError(f"rate = {rate!r} Hz: must be finite and > 0")
-    times = np.arange(math.floor(duration * r + 1e-9) + 1) / r
-    return np.append(times, duration) if times[-1] < duration else times
+    if not (math.isfinite(d) and d >= 0.0):
+        raise InvalidInputError(f"duration = {duration!r} s: must be finite and >= 0")
+    return np.arange(max(math.ceil(d * r - 1e-9), 0) + 1) / r
