@@ -292,7 +292,7 @@ class SCurve:
         return p, v, a, j
 
     def sample(self, rate: float = 1000.0) -> SCurveSamples:
-        """Samples at ``rate`` Hz from 0 to the duration, the duration always the last one."""
+        """Samples at ``rate`` Hz, ``t_k = k / rate``, the last at or after the duration (held)."""
         t = sample_times(self.duration, rate)
         return SCurveSamples(t, *self(t))
 

@@ -167,7 +167,7 @@ def test_outside_the_motion_and_sampling():
     assert not (j.any())
     smp = s.sample(250.0)
     assert smp.t[0] == 0.0
-    assert smp.t[-1] == s.duration
+    assert smp.t[-1] >= s.duration > smp.t[-2]  # t_k = k / rate, the end held
     assert np.diff(smp.t).max() <= 1 / 250 + 1e-12
     np.testing.assert_array_equal(smp.p, s(smp.t)[0])
     with pytest.raises(InvalidInputError, match="rate"):

@@ -242,7 +242,7 @@ def test_trajectory_samples_are_consistent(cycle_result, robot):
     res = cycle_result
     smp = res.sample(20_000.0)
     assert smp.t[0] == 0.0
-    assert smp.t[-1] == pytest.approx(res.duration)
+    assert res.duration <= smp.t[-1] < res.duration + 1 / 20_000.0  # t_k = k / rate
     assert np.all(np.diff(smp.t) > 0)
     np.testing.assert_allclose(robot.fk(smp.q[[0, -1]]), res.joint_path.tool_path(
         np.array([0.0, res.s[-1]])), atol=1e-12)

@@ -152,7 +152,8 @@ class MinTimeResult(SolveResult):
         return (*polynomial_state(self.q[k], self.qd[k], self.qdd[k], tt - self.t[k]), k)
 
     def sample(self, rate: float = 1000.0, *, times=None) -> TrajectorySamples:
-        r"""Samples at ``rate`` Hz from 0 to the duration (end included), or at given ``times``.
+        r"""Samples at ``rate`` Hz, ``t_k = k / rate`` (the last at or after the duration, the
+        goal held at rest), or at given ``times``.
 
         ``tau`` is recomputed with the numpy inverse dynamics. The path quantities of
         :class:`~hybrid5.optim.topp.TrajectorySamples` refer to the tip's own path: ``s`` its arc
@@ -163,6 +164,8 @@ class MinTimeResult(SolveResult):
             times = sample_times(self.duration, rate)
         tt = np.atleast_1d(np.asarray(times, dtype=float))
         q, qd, qdd, _ = self.state(tt)
+        held = (tt > self.duration)[:, None]  # after the end: the goal held at rest
+        qd, qdd = np.where(held, 0.0, qd), np.where(held, 0.0, qdd)
         tau = np.asarray(self.dynamics.inverse_dynamics(q, qd, qdd))
         vel, acc = tip_motion(self.robot, q, qd, qdd)
         speed = np.linalg.norm(vel, axis=1)

@@ -106,11 +106,15 @@ class ToppResult(SolveResult):
         return smp.q, smp.qd, smp.qdd
 
     def sample(self, rate: float = 1000.0, *, times=None) -> TrajectorySamples:
-        """Samples at ``rate`` Hz from 0 to the duration (end included), or at given ``times``."""
+        """Samples at ``rate`` Hz, ``t_k = k / rate`` (:func:`~hybrid5.optim.timing.sample_times`),
+        or at given ``times``; a time after the duration holds the end pose at rest."""
         if times is None:
             times = sample_times(self.duration, rate)
         s, sd, sdd = self.path_state(times)
         sddd = self.path_jerk(s)
+        held = np.atleast_1d(np.asarray(times, dtype=float)) > self.duration
+        sd, sdd = np.where(held, 0.0, sd), np.where(held, 0.0, sdd)
+        sddd = None if sddd is None else np.where(held, 0.0, sddd)
         q, qd, qdd, *qddd = self.joint_path.motion(s, sd, sdd, sddd)
         if self.dynamics is not None:
             tau = np.asarray(self.dynamics.inverse_dynamics(q, qd, qdd))
