@@ -483,14 +483,30 @@ def simulate_feedforward(model: MujocoModel, plan, duration: float, dynamics) ->
     return FeedforwardRun(t, q, qd, q_plan, np.abs(q - q_plan).max(axis=1), tool)
 
 
+def free_camera(model: MujocoModel, tip, *, azimuth: float = 135.0, elevation: float = -10.0,
+                distance: float | None = None):
+    """A ``mujoco.MjvCamera`` looking at the middle between the base and the tool tip ``tip``
+    (3,) (m) from ``azimuth`` and ``elevation`` (deg), at ``distance`` (m; default enough to
+    show the base and the tool)."""
+    import mujoco
+
+    g = model.design.geometry
+    tip = np.asarray(tip, dtype=float)
+    camera = mujoco.MjvCamera()
+    camera.lookat[:] = 0.5 * tip
+    span = max(float(np.linalg.norm(tip)), g.L1 + g.R)
+    camera.azimuth, camera.elevation = azimuth, elevation
+    camera.distance = 2.1 * span if distance is None else distance
+    return camera
+
+
 def render(model: MujocoModel, q, *, width: int = 640, height: int = 480, azimuth: float = 135.0,
            elevation: float = -10.0, distance: float | None = None) -> np.ndarray:
     """An RGB picture (height, width, 3) uint8 of the robot at joints ``q``, rendered by MuJoCo.
 
     Off screen through EGL when there is no display (``MUJOCO_GL=egl``, set when this module is
-    imported unless MuJoCo was imported before or the user chose a backend); the free camera
-    looks at the middle between the base and the tool tip from ``azimuth`` and ``elevation``
-    (deg), at ``distance`` (m; default enough to show the base and the tool).
+    imported unless MuJoCo was imported before or the user chose a backend); the camera is
+    :func:`free_camera` at the tool tip of ``q``.
     """
     import mujoco
 
@@ -499,12 +515,8 @@ def render(model: MujocoModel, q, *, width: int = 640, height: int = 480, azimut
     data = mujoco.MjData(m)
     data.qpos[:] = state.qpos
     mujoco.mj_forward(m, data)
-    camera = mujoco.MjvCamera()
-    tip = model.robot.fk(q, strict=True)[:3]
-    camera.lookat[:] = 0.5 * tip
-    span = max(float(np.linalg.norm(tip)), model.design.geometry.L1 + model.design.geometry.R)
-    camera.azimuth, camera.elevation = azimuth, elevation
-    camera.distance = 2.1 * span if distance is None else distance
+    camera = free_camera(model, model.robot.fk(q, strict=True)[:3], azimuth=azimuth,
+                         elevation=elevation, distance=distance)
     with mujoco.Renderer(m, height, width) as renderer:
         renderer.update_scene(data, camera)
         return renderer.render().copy()
