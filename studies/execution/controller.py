@@ -67,16 +67,14 @@ def _bounded(key: str, value: Any, *, low: float = 0.0, strict: bool = True,
     return value
 
 
-def _per_joint(key: str, value: Any, *, unit: str) -> np.ndarray:
+def _per_joint(key: str, value: Any, *, unit: str) -> tuple[float, ...]:
     """Five values >= 0 in joint order (a single number applies to every joint)."""
     seq = [value] * 5 if isinstance(value, int | float) and not isinstance(value, bool) else value
     if not isinstance(seq, list | tuple | np.ndarray) or len(seq) != 5:
         raise InvalidInputError(f"{key} = {value!r}: expected a number or a list of 5 numbers "
                                 f"({unit}) in joint order {list(JOINT_NAMES)}")
-    out = np.array([_bounded(f"{key}[{j}] ({JOINT_NAMES[j]})", v, strict=False, unit=f" {unit}")
-                    for j, v in enumerate(seq)])
-    out.setflags(write=False)
-    return out
+    return tuple(_bounded(f"{key}[{j}] ({JOINT_NAMES[j]})", v, strict=False, unit=f" {unit}")
+                 for j, v in enumerate(seq))
 
 
 class _Table:
@@ -143,8 +141,8 @@ class ControllerConfig(_Table):
         for key, unit in (("kp", "N m/rad"), ("kd", "N m s/rad")):
             value = getattr(self, key)
             if value is not None:
-                object.__setattr__(self, key, tuple(float(v) for v in _per_joint(
-                    f"[controller] {key}", value, unit=unit)))
+                object.__setattr__(self, key, _per_joint(f"[controller] {key}", value,
+                                                         unit=unit))
 
     @property
     def period(self) -> float:
@@ -168,15 +166,16 @@ class MismatchConfig(_Table):
         after the scaling.
     mass_scale : float
         Factor on every body mass and inertia of the plant (-), rotors excluded.
-    viscous_friction, coulomb_friction : (5,) arrays
-        Joint friction added to the plant (N·m·s/rad, N·m), unknown to the controller.
+    viscous_friction, coulomb_friction : tuple of 5 floats
+        Joint friction added to the plant (N·m·s/rad, N·m), unknown to the controller; one
+        number applies to every joint.
     """
 
     table: ClassVar[str] = "mismatch"
     payload_mass: float = 0.0
     mass_scale: float = 1.0
-    viscous_friction: Any = 0.0
-    coulomb_friction: Any = 0.0
+    viscous_friction: tuple[float, ...] | float = 0.0
+    coulomb_friction: tuple[float, ...] | float = 0.0
 
     def __post_init__(self):
         object.__setattr__(self, "payload_mass", _number("[mismatch] payload_mass",
@@ -185,12 +184,6 @@ class MismatchConfig(_Table):
         for key, unit in (("viscous_friction", "N m s/rad"), ("coulomb_friction", "N m")):
             object.__setattr__(self, key, _per_joint(f"[mismatch] {key}", getattr(self, key),
                                                      unit=unit))
-
-    @property
-    def is_nominal(self) -> bool:
-        """The plant is the controller's model."""
-        return (self.payload_mass == 0.0 and self.mass_scale == 1.0
-                and not self.viscous_friction.any() and not self.coulomb_friction.any())
 
     def plant(self, design: Design) -> Design:
         """The plant's design: ``design`` with this mismatch applied (validated)."""
@@ -206,15 +199,9 @@ class MismatchConfig(_Table):
                 f"plant's payload of {body['payload_mass']!r} kg")
         body["payload_mass"] = payload
         drives = data["drives"]
-        drives["viscous_friction"] = list(np.add(drives["viscous_friction"],
-                                                 self.viscous_friction))
-        drives["coulomb_friction"] = list(np.add(drives["coulomb_friction"],
-                                                 self.coulomb_friction))
+        for key in ("viscous_friction", "coulomb_friction"):
+            drives[key] = np.add(drives[key], getattr(self, key)).tolist()
         return Design.from_dict(data, source=f"{design.name} (plant)")
-
-    def as_dict(self) -> dict[str, Any]:
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v)
-                for k, v in super().as_dict().items()}
 
 
 @dataclass(frozen=True)

@@ -71,9 +71,9 @@ class TrackingSummary:
     motion_end_s, run_end_s : float
         Time of the trajectory's last sample and of the run's end (s).
     max_error_m, rms_error_m : float
-        Tool-tip tracking error during the motion, ``t <= motion_end_s`` (m).
+        Tool-tip tracking error during the motion, up to its end (m).
     end_error_m : float
-        At the first control instant at or after ``motion_end_s`` (m).
+        At the motion's end: the first control instant at or after ``motion_end_s`` (m).
     settle_s, settled_error_m : float
         Settling time (s) and the largest error from ``motion_end_s + settle_s`` on (m).
     final_error_m : float
@@ -86,7 +86,9 @@ class TrackingSummary:
     saturation_fraction : float
         ``saturation_time_s`` over the motion's duration (-).
     peak_torque_Nm, peak_torque_use : list of 5 floats
-        Largest commanded torque (N·m) and its ratio to ``Drives.peak_torque`` (-).
+        Largest commanded torque (N·m) and its ratio to the limit (-).
+    torque_limit_Nm : list of 5 floats
+        The saturation, ``Drives.peak_torque`` (N·m).
     max_loop_gap_m : float
         Largest gap of the MJCF's soft loop closures over the run (m).
     """
@@ -108,6 +110,7 @@ class TrackingSummary:
     saturation_fraction: float
     peak_torque_Nm: list[float]
     peak_torque_use: list[float]
+    torque_limit_Nm: list[float]
     max_loop_gap_m: float
 
     def as_dict(self) -> dict[str, Any]:
@@ -207,19 +210,19 @@ def _checked_reference(robot: Robot, trajectory) -> Reference:
         bad = np.argwhere(~np.isfinite(values.reshape(n, -1)))
         if bad.size:
             row = int(bad[0, 0])
-            raise InvalidInputError(f"trajectory: {name} at sample {row} (t = {t[row]!r} s) is "
-                                    f"not finite")
+            raise InvalidInputError(f"trajectory: {name} at sample {row} "
+                                    f"(t = {float(t[row])!r} s) is not finite")
     steps = np.diff(t)
     if (steps <= 0).any():
         row = int(np.argmax(steps <= 0)) + 1
-        raise InvalidInputError(f"trajectory: t must increase; sample {row} has t = {t[row]!r} s "
-                                f"after {t[row - 1]!r} s")
+        raise InvalidInputError(f"trajectory: t must increase; sample {row} has "
+                                f"t = {float(t[row])!r} s after {float(t[row - 1])!r} s")
     reach = robot.joint_reachability(q)
     if not reach.reachable.all():
         row = int(np.argmin(reach.reachable))
         values = ", ".join(f"{nm} = {v:.6g}" for nm, v in zip(JOINT_NAMES, q[row], strict=True))
-        raise InvalidInputError(f"trajectory: sample {row} (t = {t[row]!r} s) is outside the "
-                                f"design's joint ranges or workspace ({values} rad): "
+        raise InvalidInputError(f"trajectory: sample {row} (t = {float(t[row])!r} s) is "
+                                f"outside the design's joint ranges or workspace ({values} rad): "
                                 f"{reach.describe(row)}")
     return Reference(t, q, qd)
 
@@ -331,7 +334,7 @@ def simulate(design: Design, trajectory, config: SimulationConfig | None = None,
             mujoco.mj_kinematics(m, data)  # positions of the current state (mj_step leaves the
             q[k], qd[k] = plant.joints(data.qpos, data.qvel)  # previous step's)
             if not (np.isfinite(q[k]).all() and np.isfinite(qd[k]).all()):
-                raise SolverError(f"MuJoCo diverged at t = {times[k]!r} s (non-finite state)",
+                raise SolverError(f"MuJoCo diverged at t = {float(times[k])!r} s (non-finite state)",
                                   status=Status.NUMERICAL_ERROR)
             tip[k] = data.site_xpos[tip_site]
             gap[k] = max(np.linalg.norm(data.site_xpos[a] - data.site_xpos[b]) for a, b in ends)
@@ -363,8 +366,8 @@ def simulate(design: Design, trajectory, config: SimulationConfig | None = None,
 def _tracking(config: SimulationConfig, times, error, joint_error, tau, saturated, peak, gap,
               t_end: float) -> TrackingSummary:
     ctl = config.controller
-    during = times <= t_end + 1e-12
     end = int(np.argmax(times >= t_end - 1e-12))
+    during = np.arange(times.size) <= end
     settled = times >= t_end + config.settle_s - 1e-12
     in_motion = saturated[during]
     duration = max(t_end - times[0], ctl.period)
@@ -379,7 +382,7 @@ def _tracking(config: SimulationConfig, times, error, joint_error, tau, saturate
         saturation_time_per_joint_s=(saturated.sum(axis=0) * ctl.period).tolist(),
         saturation_fraction=float(in_motion.any(axis=1).sum() * ctl.period / duration),
         peak_torque_Nm=np.abs(tau).max(axis=0).tolist(),
-        peak_torque_use=(np.abs(tau).max(axis=0) / peak).tolist(),
+        peak_torque_use=(np.abs(tau).max(axis=0) / peak).tolist(), torque_limit_Nm=peak.tolist(),
         max_loop_gap_m=float(gap.max()))
 
 
