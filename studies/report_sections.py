@@ -23,6 +23,7 @@ from hybrid5.kinematics.dynamics import Dynamics
 
 from .report_base import Numbers, ReportConfig, Section, fmt, shared_dynamics
 from .report_base import table as markdown_table
+from .report_execution import section_execution
 from .report_smoothness import section_smoothness
 from .synthesis.cycle_results import CycleOptimum
 from .synthesis.results import StudyOptimum
@@ -577,6 +578,7 @@ SECTIONS: dict[str, Callable[[ReportConfig], Section]] = {
     "paper": section_paper,
     "topp": section_topp,
     "smoothness": section_smoothness,
+    "execution": section_execution,
     "simplified": section_simplified,
     "workspace": section_workspace,
     "cyclemap": section_cyclemap,

@@ -166,8 +166,8 @@ def test_video_frames_show_the_robot_and_path(nominal, tmp_path):
     assert start.dtype == np.uint8
     moved = np.abs(start.astype(int) - middle.astype(int)).sum(axis=2) > 30
     assert moved.mean() > 0.005  # the arms moved between the frames
-    green = (start[..., 1] > 150) & (start[..., 0] < 90) & (start[..., 2] < 110)
-    assert green.sum() > 20  # the planned path is drawn
+    red = (start[..., 0] > 150) & (start[..., 1] < 80) & (start[..., 2] < 80)
+    assert red.sum() > 20  # the planned path is drawn
     for name in ("run.gif", "run.mp4"):
         info = write_video(nominal, tmp_path / name, fps=10, slowdown=1.0, width=160,
                            height=120)
@@ -216,3 +216,28 @@ def test_cli_simulate(cycle_file, tmp_path):
         assert res.exit_code == 2, (extra, res.output)
         assert match in res.output, res.output
         assert not target.exists()
+
+
+def test_report_section_is_registered_after_smoothness():
+    from hybrid5.studies.report import SECTIONS
+
+    keys = list(SECTIONS)
+    assert keys.index("execution") == keys.index("smoothness") + 1
+
+
+@pytest.mark.slow
+def test_report_section_writes_its_files(tmp_path):
+    from hybrid5.studies.report import ReportConfig, run_report, write_report
+
+    report = run_report(ReportConfig(quick=True), only=("execution",))
+    (section,) = report.sections
+    n = section.numbers
+    assert n.motions[:2] == ["torque only", "jerk-limited"]
+    assert n.max_error_m[0] <= 0.5e-3
+    assert n.settled_error_m[0] <= 0.05e-3
+    assert n.max_error_m[1] < n.max_error_m[0] < n.max_error_m[2]  # jerk < torque < +payload
+    assert set(section.figures) == ({"execution_tracking", "execution_still"} if n.still
+                                    else {"execution_tracking"})
+    md = write_report(report, tmp_path)
+    assert "execution_tracking.png" in md.read_text()
+    assert (tmp_path / "execution_torque_only.nc").is_file()

@@ -203,9 +203,9 @@ def run_simulate(*, infile: Path, out: Path, design: str, config: Path | None,
         written.append(f"{video} ({info.frames} frames)")
     tr = result.tracking
     use = ", ".join(f"{100 * u:.0f}" for u in tr.peak_torque_use)
-    typer.echo(f"tool-tip error: max {1e3 * tr.max_error_m:.4f} mm during the motion (RMS "
-               f"{1e3 * tr.rms_error_m:.4f}), {1e3 * tr.end_error_m:.4f} mm at its end, "
-               f"{1e3 * tr.settled_error_m:.4f} mm from {1e3 * tr.settle_s:g} ms after it; "
+    typer.echo(f"tool-tip error: max {1e3 * tr.max_error_m:.3g} mm during the motion (RMS "
+               f"{1e3 * tr.rms_error_m:.3g}), {1e3 * tr.end_error_m:.3g} mm at its end, "
+               f"{1e3 * tr.settled_error_m:.3g} mm from {1e3 * tr.settle_s:g} ms after it; "
                f"saturated {1e3 * tr.saturation_time_s:.0f} ms; peak torque use {use} %; "
                f"wrote {', '.join(written)}")
     return EXIT_OK

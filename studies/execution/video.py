@@ -1,8 +1,8 @@
 """See a run move: MuJoCo's offscreen renderer, the planned tool path drawn, MP4 or GIF.
 
 Frames (:func:`render_frames`) show the plant (the run's own MJCF model, its mismatch included)
-at the simulated joints, with the planned tool-tip path as a green line and the reference tip as
-a small sphere, from one fixed free camera (:func:`hybrid5.kinematics.mjcf.free_camera`). The
+at the simulated joints, with the planned tool-tip path as a red line and the reference tip as
+a small blue sphere, from one fixed free camera (:func:`hybrid5.kinematics.mjcf.free_camera`). The
 bodies are placed by :meth:`MujocoModel.state` from the simulated joints (the rigid robot: the
 soft loop closures' gap, under a micrometre, is not drawn).
 
@@ -30,9 +30,11 @@ from hybrid5.kinematics.mjcf import MujocoModel, free_camera
 #: Video file suffixes and their writers.
 VIDEO_SUFFIXES = (".mp4", ".gif")
 #: Planned path: line width (pixels) and colour (RGBA); reference tip marker radius (m).
-PATH_WIDTH, PATH_RGBA, MARKER_RADIUS = 3.0, (0.1, 0.75, 0.2, 1.0), 0.006
+PATH_WIDTH, PATH_RGBA, MARKER_RADIUS = 3.0, (0.9, 0.1, 0.1, 1.0), 0.006
+#: Reference tip marker colour (RGBA).
+MARKER_RGBA = (0.1, 0.2, 0.9, 1.0)
 #: Camera distance over the path centre's distance from the base (frames the robot and path).
-CAMERA_DISTANCE = 1.6
+CAMERA_DISTANCE = 1.35
 #: Most segments of the drawn path (the samples are thinned to this many).
 PATH_SEGMENTS = 120
 
@@ -132,7 +134,7 @@ def _draw_path(scene, path: np.ndarray, marker: np.ndarray) -> None:
     if scene.ngeom < scene.maxgeom:
         mujoco.mjv_initGeom(scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE,
                             np.full(3, MARKER_RADIUS), marker, np.eye(3).ravel(),
-                            np.array([0.9, 0.2, 0.2, 1.0], dtype=np.float32))
+                            np.array(MARKER_RGBA, dtype=np.float32))
         scene.ngeom += 1
 
 
