@@ -30,11 +30,12 @@ from hybrid5.kinematics.mjcf import MujocoModel, free_camera
 #: Video file suffixes and their writers.
 VIDEO_SUFFIXES = (".mp4", ".gif")
 #: Planned path: line width (pixels) and colour (RGBA); reference tip marker radius (m).
-PATH_WIDTH, PATH_RGBA, MARKER_RADIUS = 3.0, (0.9, 0.1, 0.1, 1.0), 0.006
+PATH_WIDTH, PATH_RGBA, MARKER_RADIUS = 3.0, (0.9, 0.1, 0.1, 1.0), 0.011
 #: Reference tip marker colour (RGBA).
 MARKER_RGBA = (0.1, 0.2, 0.9, 1.0)
-#: Camera distance over the path centre's distance from the base (frames the robot and path).
-CAMERA_DISTANCE = 1.35
+#: Camera: distance over the path centre's distance from the base, and where it looks, as a
+#: fraction of the way from the base to the path centre (frames the robot and its path).
+CAMERA_DISTANCE, LOOKAT = 1.9, 0.5
 #: Most segments of the drawn path (the samples are thinned to this many).
 PATH_SEGMENTS = 120
 
@@ -105,8 +106,10 @@ def render_frames(result, times, *, width: int = 640, height: int = 480,
     qpos = plant.state(q, np.zeros_like(q)).qpos
     m = plant.model
     data = mujoco.MjData(m)
-    camera = free_camera(plant, path.mean(axis=0), azimuth=azimuth, elevation=elevation,
-                         distance=CAMERA_DISTANCE * float(np.linalg.norm(path.mean(axis=0))))
+    centre = path.mean(axis=0)
+    camera = free_camera(plant, centre, azimuth=azimuth, elevation=elevation,
+                         distance=CAMERA_DISTANCE * float(np.linalg.norm(centre)))
+    camera.lookat[:] = LOOKAT * centre
     with mujoco.Renderer(m, height, width, max_geom=2000) as renderer:
         for k in range(times.size):
             data.qpos[:] = qpos[k]
