@@ -359,8 +359,10 @@ def test_cli_torques_and_mjcf(robot, dyn, tmp_path):
     from typer.testing import CliRunner
 
     from hybrid5.studies.cli import app
-    from hybrid5.studies.cli.dynamics import TORQUE_COLUMNS, TRAJECTORY_COLUMNS
+    from hybrid5.studies.trajectory_file import column_names, read_trajectory
 
+    # the former header (t, q1..q5, qd1..qd5, qdd1..qdd5) is still read
+    TRAJECTORY_COLUMNS = ("t", *(f"{p}{j}" for p in ("q", "qd", "qdd") for j in range(1, 6)))
     q, qd, qdd = random_states(robot, 4, seed=13)
     rows = np.hstack([np.arange(4.0)[:, None] * 0.01, q, qd, qdd])
     src = tmp_path / "traj.csv"
@@ -370,10 +372,11 @@ def test_cli_torques_and_mjcf(robot, dyn, tmp_path):
     runner = CliRunner()
     res = runner.invoke(app, ["torques", "--in", str(src), "--out", str(out)])
     assert res.exit_code == 0, res.output
-    table = np.genfromtxt(out, delimiter=",", names=True)
-    assert table.dtype.names == (*TRAJECTORY_COLUMNS, *TORQUE_COLUMNS)
-    tau = np.column_stack([table[c] for c in TORQUE_COLUMNS])
-    np.testing.assert_allclose(tau, dyn.inverse_dynamics(q, qd, qdd), rtol=1e-15)
+    back = read_trajectory(out, need=("q", "qd", "qdd", "tau"))
+    assert "tau1_Nm" in out.read_text()
+    assert column_names("tau")[4] == "tau5_Nm"
+    assert np.array_equal(back.q, q)
+    np.testing.assert_allclose(back.tau, dyn.inverse_dynamics(q, qd, qdd), rtol=1e-15)
     rows[2, 1] = 2.0  # theta1 beyond theta_max
     src.write_text(",".join(TRAJECTORY_COLUMNS) + "\n"
                    + "".join(",".join(repr(float(v)) for v in r) + "\n" for r in rows))
@@ -383,7 +386,7 @@ def test_cli_torques_and_mjcf(robot, dyn, tmp_path):
     src.write_text("t,q1\n0,0\n")
     res = runner.invoke(app, ["torques", "--in", str(src), "--out", str(out)])
     assert res.exit_code == 2
-    assert "missing column(s) ['q2'" in res.output
+    assert "missing column(s) ['theta2_rad'" in res.output
     xml = tmp_path / "robot.xml"
     res = runner.invoke(app, ["mjcf", "--design", "wu2017", "--out", str(xml)])
     assert res.exit_code == 0, res.output

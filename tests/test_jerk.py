@@ -4,7 +4,6 @@ of a pure roll move (and ruckig), clear errors."""
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +18,7 @@ from hybrid5.optim.paths import JointPath, standard_cycle, waypoint_path
 from hybrid5.optim.scurve import scurve
 from hybrid5.optim.status import InfeasibleError, Status
 from hybrid5.optim.topp import topp
+from hybrid5.studies.trajectory_file import read_trajectory
 
 JERK = np.array([2e4, 2e4, 2e4, 4e4, 4e4])
 LINE = [[0.0, 0.0, -0.8, 0.0, 0.0], [0.2, 0.1, -0.85, 0.3, 0.5]]
@@ -36,19 +36,11 @@ def smooth_cycle(setup):
     return JointPath(setup[1], standard_cycle(blend="smooth"))
 
 
-def _csv(path):
-    with open(path) as fh:
-        rows = list(csv.reader(fh))
-    header, data = rows[0], np.array(rows[1:], dtype=float)
-    return {name: data[:, i] for i, name in enumerate(header)}
-
-
 def _check_csv_alone(path, design, dynamics, jerk, tol=0.01):
     """The limits from the CSV alone: rest at zero acceleration at both ends, jerk by differences
     of the accelerations, torques recomputed by the inverse dynamics, speeds."""
-    c = _csv(path)
-    t = c["t"]
-    q, qd, qdd = (np.column_stack([c[f"{k}{j}"] for j in range(1, 6)]) for k in ("q", "qd", "qdd"))
+    traj = read_trajectory(path, need=("q", "qd", "qdd", "qddd", "tau"))
+    t, q, qd, qdd = traj.t, traj.q, traj.qd, traj.qdd
     assert np.abs(qd[[0, -1]]).max() < 1e-9
     assert np.abs(qdd[[0, -1]]).max() < 1e-6
     diffs = np.abs(np.diff(qdd, axis=0)) / np.diff(t)[:, None]

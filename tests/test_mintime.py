@@ -226,6 +226,7 @@ def test_cli_writes_the_trajectory(tmp_path):
 
     import hybrid5.studies.cli.mintime  # noqa: F401  (registers the command)
     from hybrid5.studies.cli import app
+    from hybrid5.studies.trajectory_file import read_trajectory
 
     out = tmp_path / "traj.csv"
     args = ["mintime", "--from", "-152.5", "0", "-850", "0", "0", "--to", "152.5", "0", "-850",
@@ -234,9 +235,9 @@ def test_cli_writes_the_trajectory(tmp_path):
     res = CliRunner().invoke(app, args)
     assert res.exit_code == 0, res.output
     assert "gain" in res.output
-    data = np.loadtxt(out, delimiter=",", skiprows=1)
-    assert data.shape[1] == 21
-    assert np.allclose(data[0, 1:6], Robot(Design.load("wu2017")).ik(A))
+    traj = read_trajectory(out, need=("q", "qd", "qdd", "tau"))
+    assert np.allclose(traj.q[0], Robot(Design.load("wu2017")).ik(A))
+    assert traj.rate == 1000.0
     assert (tmp_path / "mintime_path.png").stat().st_size > 0
     assert (tmp_path / "traj.json").exists()
     inside = ["mintime", "--from", "-152.5", "0", "-850", "0", "0", "--to", "0", "0", "-840",

@@ -104,19 +104,15 @@ def test_strut_limit_needs_its_model():
 def test_cli_strut_force_limit_held_in_the_csv(setup, tmp_path):
     """``hybrid5 topp --cycle --strut-force 120``: the strut forces recomputed from the CSV's
     joints hold the limit."""
-    import csv
-
     from typer.testing import CliRunner
 
     from hybrid5.studies.cli import app
+    from hybrid5.studies.trajectory_file import read_trajectory
 
     _, _, _, struts = setup
     out = tmp_path / "traj.csv"
     res = CliRunner().invoke(app, ["topp", "--cycle", "--strut-force", "120", "--out", str(out)])
     assert res.exit_code == 0, res.output
-    with open(out) as fh:
-        rows = list(csv.reader(fh))
-    data = np.array(rows[1:], dtype=float)
-    col = {name: i for i, name in enumerate(rows[0])}
-    q, qd, qdd = (data[:, [col[f"{k}{j}"] for j in range(1, 6)]] for k in ("q", "qd", "qdd"))
+    traj = read_trajectory(out)
+    q, qd, qdd = traj.q, traj.qd, traj.qdd
     assert np.abs(struts.forces(q, qd, qdd)).max() <= 120.0 * 1.01

@@ -38,7 +38,7 @@ from .grid import DEFAULT_GRIDPOINTS, MIN_GAP_FRACTION, check_grid, clean_grid, 
 from .plots import plot_phase_plane, plot_tool_speed, plot_topp_torques, plot_torques
 from .result import ToppResult, TrajectorySamples
 from .socp import solve_socp
-from .solve import MAX_REFINEMENTS, topp
+from .solve import MAX_REFINEMENTS, MAX_SHRINKS, TOPP_TOL, topp
 
 #: Kept for existing code: the motion limits were called ``Limits`` before the joint ranges of
 #: the design got the name ``JointLimits``.
@@ -49,8 +49,10 @@ TOOL_ACC_SIDES = NORM_SIDES
 __all__ = [
     "DEFAULT_GRIDPOINTS",
     "MAX_REFINEMENTS",
+    "MAX_SHRINKS",
     "MIN_GAP_FRACTION",
     "SCHEMES",
+    "TOPP_TOL",
     "X_REST",
     "X_STOP",
     "JointPath",

@@ -15,17 +15,21 @@ from ..limits import MotionLimits
 from ..paths import JointPath
 from ..status import InaccurateSolutionWarning, InfeasibleError, SolverError, SolveStats, Status
 from ..timing import interval_times
-from ..verify import VERIFY_DENSITY, VERIFY_TOL, verify_parameterization
+from ..verify import VERIFY_DENSITY, verify_parameterization
 from .constraints import PathConstraints, path_constraints
 from .grid import DEFAULT_GRIDPOINTS, MIN_GAP_FRACTION, clean_grid, make_grid
 from .result import ToppResult
 from .socp import solve_socp
 from .solvers import Profile, raise_infeasible, solve_toppra
 
-__all__ = ["MAX_REFINEMENTS", "topp"]
+__all__ = ["MAX_REFINEMENTS", "MAX_SHRINKS", "TOPP_TOL", "topp"]
 
 #: Maximum rounds of refine-and-resolve after a failed verification.
 MAX_REFINEMENTS = 8
+#: Allowed relative excess of any limit between gridpoints of a delivered TOPP motion (0.1 %).
+TOPP_TOL = 1e-3
+#: Rounds of uniform slow-down tried when the refinement budget runs out (docs/topp.md).
+MAX_SHRINKS = 6
 
 def _check_speed(value, what: str) -> float:
     v = float(value)
@@ -70,7 +74,7 @@ def topp(joint_path: JointPath, limits: MotionLimits, *, dynamics=None, gridpoin
          n_gridpoints: int = DEFAULT_GRIDPOINTS, sd_start: float = 0.0, sd_end: float = 0.0,
          scheme: str = "interpolation", refine: bool = True,
          max_refinements: int = MAX_REFINEMENTS,
-         verify_density: int = VERIFY_DENSITY, verify_tol: float = VERIFY_TOL,
+         verify_density: int = VERIFY_DENSITY, verify_tol: float = TOPP_TOL,
          warn: bool = True) -> ToppResult:
     r"""Time-optimal parameterisation of a joint path under the given limits.
 
@@ -95,7 +99,10 @@ def topp(joint_path: JointPath, limits: MotionLimits, *, dynamics=None, gridpoin
     max_refinements : int
         Rounds of refinement allowed.
     verify_density, verify_tol : int, float
-        Samples per interval (ends included) and allowed relative excess of the check (11, 0.01).
+        Samples per interval (ends included) and allowed relative excess of the check (11,
+        :data:`TOPP_TOL` = 0.001). Where the check fails the grid is refined
+        (``max_refinements`` rounds); if it still fails, a rest-to-rest motion is slowed down
+        uniformly until it passes (:func:`_shrink`).
     warn : bool
         Emit :class:`InaccurateSolutionWarning` for an inaccurate solution (default True); the
         status says so either way. Callers that act on the status pass False instead of
@@ -153,16 +160,47 @@ def topp(joint_path: JointPath, limits: MotionLimits, *, dynamics=None, gridpoin
         stats.notes.append(verification.refinement_note(rnd + 1))
         grid = np.union1d(cons.s, mids)
     status, message = profile.status, profile.message
+    x = profile.x
+    if not verification.passed and refine and sd0 == 0.0 and sd1 == 0.0:
+        with stats.timer("verification"):
+            x, verification = _shrink(joint_path, cons, x, verification, limits, dynamics,
+                                      verify_density, stats)
     if not verification.passed:
         status = Status.OPTIMAL_INACCURATE
         message = f"{message}; {verification.failure()}"
     # the time outside the named phases (grid, checks, assembly), so that the phases add up
     stats.times["other"] = time.perf_counter() - t_start - sum(stats.times.values())
-    result = _assemble(cons, profile.x, status, message, stats, verification, joint_path,
+    result = _assemble(cons, x, status, message, stats, verification, joint_path,
                        limits, dynamics)
     if status.is_inaccurate and warn:
         warnings.warn(message, InaccurateSolutionWarning, stacklevel=2)
     return result
+
+
+def _shrink(joint_path, cons, x, verification, limits, dynamics, density, stats):
+    r"""Slow a verified-failing rest-to-rest profile down uniformly until the check passes.
+
+    Scaling :math:`x = \dot s^2` by :math:`c < 1` scales the path acceleration
+    :math:`u = x'/2` by :math:`c` too, so every joint speed scales by :math:`\sqrt c`, every
+    acceleration-dependent term :math:`a(s) u + b(s) x` of an order-2 limit by :math:`c`, and
+    the velocity-independent term (gravity) stays: each limit ratio goes down (the row form
+    :math:`a u + b x + c` of Pham & Pham 2018, doi:10.1109/TRO.2018.2819195, section II).
+    With the worst excess :math:`e` the next factor is :math:`c/(1 + 2e)`; the duration grows
+    by :math:`1/\sqrt c`. Up to :data:`MAX_SHRINKS` rounds; the last verification is returned
+    either way.
+    """
+    c = 1.0
+    for _ in range(MAX_SHRINKS):
+        if verification.passed:
+            break
+        c /= 1.0 + 2.0 * max(verification.max_violation, verification.tol)
+        verification = verify_parameterization(joint_path, cons.s, c * x, limits, dynamics,
+                                               density=density, tol=verification.tol)
+    stats.notes.append(f"refinement budget spent: path speed squared scaled by {c:.6g} "
+                       f"(duration x {1.0 / math.sqrt(c):.6g}) so that every limit holds "
+                       f"within {verification.tol:.2%}"
+                       + ("" if verification.passed else "; the check still fails"))
+    return c * x, verification
 
 
 def _assemble(cons, x, status, message, stats, verification, joint_path, limits, dynamics):

@@ -18,6 +18,7 @@ import csv
 import inspect
 import io
 import math
+import os
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -255,3 +256,62 @@ def write_atomic(path: Path, text: str) -> Path:
     if not path.parent.is_dir():
         raise CliError(f"output folder {str(path.parent)!r} of {str(path)!r} does not exist")
     return files.write_text(path, text)
+
+
+def check_outputs(paths: dict[str, Path | None]) -> list[Path]:
+    """Check output paths before any work (``{"--out": path, ...}``, None skipped); return them.
+
+    Each folder must exist, no path may be a folder and no two may be the same file, so that a
+    command never computes for minutes and then cannot write.
+
+    Raises
+    ------
+    CliError
+        Code 2, naming the option and the path.
+    """
+    seen: dict[Path, str] = {}
+    for option, path in paths.items():
+        if path is None:
+            continue
+        where = f"{option} {str(path)!r}"
+        if not Path(path).parent.is_dir():
+            raise CliError(f"{where}: folder {str(Path(path).parent)!r} does not exist")
+        if Path(path).is_dir():
+            raise CliError(f"{where}: is a folder, expected a file name")
+        key = Path(path).resolve()
+        if key in seen:
+            raise CliError(f"{where}: the same file as {seen[key]}")
+        seen[key] = where
+    return [Path(p) for p in paths.values() if p is not None]
+
+
+@contextlib.contextmanager
+def atomic_outputs(*paths: Path) -> Iterator[list[Path]]:
+    """Temporary paths for several outputs, renamed onto their targets only when all are written.
+
+    An error while writing any of them leaves every target as it was
+    (:func:`hybrid5.kinematics.files.atomic_path` for each).
+    """
+    with contextlib.ExitStack() as stack:
+        yield [stack.enter_context(files.atomic_path(p)) for p in paths]
+
+
+def available_memory() -> int:
+    """Memory (bytes) the machine can give now: ``MemAvailable`` of /proc/meminfo, else the
+    free physical pages."""
+    with contextlib.suppress(OSError, ValueError, StopIteration):
+        with open("/proc/meminfo") as fh:
+            line = next(ln for ln in fh if ln.startswith("MemAvailable:"))
+        return int(line.split()[1]) * 1024
+    return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+
+
+def check_size(what: str, count: float, bytes_each: float, seconds_each: float = 0.0) -> None:
+    """Refuse (code 2) work whose memory estimate ``count * bytes_each`` exceeds what the
+    machine has (:func:`available_memory`); the message gives the estimate and the time one."""
+    need = count * bytes_each
+    have = available_memory()
+    if not need <= have:
+        eta = f", about {count * seconds_each:.3g} s of work" if seconds_each else ""
+        raise CliError(f"{what}: needs about {need / 1e9:.3g} GB of memory{eta}, and the machine "
+                       f"has {have / 1e9:.3g} GB available; lower it")

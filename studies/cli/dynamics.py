@@ -2,115 +2,93 @@
 
 from __future__ import annotations
 
-import csv
-import io
-from dataclasses import dataclass
+from dataclasses import replace
 from pathlib import Path
 from typing import Annotated
 
 import numpy as np
 import typer
 
+from hybrid5.kinematics.design import JOINT_NAMES, Design
 from hybrid5.kinematics.dynamics import Dynamics
 from hybrid5.kinematics.mjcf import DEFAULT_TIMESTEP, MujocoModel
 
+from ..trajectory_file import Trajectory, read_trajectory, write_trajectory
 from . import app
 from .common import (
     EXIT_CODES_HELP,
     CliError,
     DesignOption,
-    csv_text,
+    check_outputs,
     exit_on_error,
-    format_number,
     help_text,
     load_robot,
     write_atomic,
 )
+from .topp import MotorOption
 
-#: Input columns of ``torques`` (SI: s, rad, rad/s, rad/s²) and the added output columns (N·m).
-TRAJECTORY_COLUMNS = ("t", *(f"{p}{j}" for p in ("q", "qd", "qdd") for j in range(1, 6)))
-TORQUE_COLUMNS = tuple(f"tau{j}" for j in range(1, 6))
+#: Plausible inputs of ``torques``: joint rates within this factor of the drives' top speed,
+#: accelerations within it of the unloaded motor's (peak torque over rotor inertia).
+PLAUSIBLE_FACTOR = 10.0
+#: Plausible outputs: torques within this factor of the drives' peak torque.
+PLAUSIBLE_TORQUE_FACTOR = 1000.0
 
 
-@dataclass(frozen=True)
-class JointTrajectory:
-    """A joint trajectory read by :func:`read_trajectory`, N samples.
+def plausible_bounds(design: Design) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""Largest plausible joint rate (rad/s), acceleration (rad/s²) and torque (N·m), each (5,).
 
-    Attributes
-    ----------
-    t : (N,) array
-        Time (s).
-    q, qd, qdd : (N, 5) arrays
-        Joints (rad), rates (rad/s) and accelerations (rad/s²), columns theta1..beta.
+    No drive turns faster than its top speed :math:`\omega_{max}/N` nor accelerates faster than
+    its unloaded rotor, :math:`\tau_{m,peak}/(N J)` (joint side; unbounded when ``J = 0``); a
+    motion beyond ``PLAUSIBLE_FACTOR`` times these, or torques beyond
+    ``PLAUSIBLE_TORQUE_FACTOR`` times the peak torque, is not one of this robot.
     """
-
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-
-    @classmethod
-    def from_rows(cls, rows: np.ndarray) -> JointTrajectory:
-        """From ``(N, 16)`` rows in the order of :data:`TRAJECTORY_COLUMNS`."""
-        return cls(t=rows[:, 0], q=rows[:, 1:6], qd=rows[:, 6:11], qdd=rows[:, 11:16])
-
-    def rows(self) -> np.ndarray:
-        """``(N, 16)`` rows in the order of :data:`TRAJECTORY_COLUMNS`."""
-        return np.column_stack([self.t, self.q, self.qd, self.qdd])
+    d = design.drives
+    with np.errstate(divide="ignore"):
+        accel = np.where(d.rotor_inertia > 0.0,
+                         d.motor_peak_torque / np.where(d.rotor_inertia > 0.0, d.rotor_inertia,
+                                                        1.0) / d.gear_ratio, np.inf)
+    return (PLAUSIBLE_FACTOR * d.max_speed, PLAUSIBLE_FACTOR * accel,
+            PLAUSIBLE_TORQUE_FACTOR * d.peak_torque)
 
 
-def read_trajectory(path: Path) -> JointTrajectory:
-    """The columns :data:`TRAJECTORY_COLUMNS` of a CSV file (any order, others ignored).
+def _check_plausible(traj: Trajectory, design: Design, path: Path) -> None:
+    rate, accel, _ = plausible_bounds(design)
+    for name, values, bound, unit in (("dot", traj.qd, rate, "rad/s"),
+                                      ("ddot", traj.qdd, accel, "rad/s^2")):
+        excess = np.abs(values) / bound
+        r, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+        if excess[r, j] > 1.0:
+            raise CliError(
+                f"{path}: sample {r} (t = {float(traj.t[r])!r} s), {JOINT_NAMES[j]}_{name} = "
+                f"{float(values[r, j])!r} {unit}: outside the plausible range +-{bound[j]:.6g} "
+                f"{unit} ({PLAUSIBLE_FACTOR:g} x what the drive of design {design.name!r} can "
+                f"do); check the file's units (SI)")
 
-    Raises
-    ------
-    CliError
-        Naming the file, the line, the column and the value (missing column, bad number).
-    """
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as err:
-        raise CliError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
-    try:
-        reader = csv.reader(io.StringIO(text), strict=True)
-        lines = [(reader.line_num, f) for f in reader if any(x.strip() for x in f)]
-    except csv.Error as err:
-        raise CliError(f"{path}: malformed CSV: {err}") from None
-    if not lines:
-        raise CliError(f"{path}: empty file, expected a header naming {list(TRAJECTORY_COLUMNS)}")
-    header = [h.strip().lower() for h in lines[0][1]]
-    missing = [c for c in TRAJECTORY_COLUMNS if c not in header]
-    if missing:
-        raise CliError(f"{path}: missing column(s) {missing}; the header must name "
-                       f"{list(TRAJECTORY_COLUMNS)} (SI units)")
-    index = [header.index(c) for c in TRAJECTORY_COLUMNS]
-    rows = np.empty((len(lines) - 1, len(TRAJECTORY_COLUMNS)))
-    for r, (line, fields) in enumerate(lines[1:]):
-        if len(fields) != len(header):
-            raise CliError(f"{path}: line {line} has {len(fields)} fields, the header "
-                           f"{len(header)}")
-        for c, j in enumerate(index):
-            try:
-                rows[r, c] = float(fields[j])
-            except ValueError:
-                raise CliError(f"{path}: line {line}, {TRAJECTORY_COLUMNS[c]} = {fields[j]!r}: "
-                               f"not a number") from None
-            if not np.isfinite(rows[r, c]):
-                raise CliError(f"{path}: line {line}, {TRAJECTORY_COLUMNS[c]} = {fields[j]!r}: "
-                               f"must be finite")
-    if rows.shape[0] == 0:
-        raise CliError(f"{path}: no data lines after the header")
-    return JointTrajectory.from_rows(rows)
+
+def _check_torques(tau: np.ndarray, traj: Trajectory, design: Design) -> None:
+    bound = plausible_bounds(design)[2]
+    with np.errstate(invalid="ignore"):
+        excess = np.where(np.isfinite(tau), np.abs(tau) / bound, np.inf)
+    r, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+    if excess[r, j] > 1.0:
+        body = design.to_dict()["body"]
+        heaviest = max((k for k in body if k.endswith("_mass")), key=lambda k: body[k])
+        raise CliError(
+            f"tau{j + 1} = {float(tau[r, j])!r} N m at sample {r} (t = {float(traj.t[r])!r} s): "
+            f"outside the plausible range +-{bound[j]:.6g} N m ({PLAUSIBLE_TORQUE_FACTOR:g} x "
+            f"the peak torque); the design {design.name!r} is not a plausible robot (largest "
+            f"mass {heaviest} = {body[heaviest]!r} kg), nothing is written")
 
 
 def torques(
     infile: Annotated[Path, typer.Option("--in", metavar="FILE", show_default=False,
-                                         help="Trajectory CSV (see below).")],
+                                         help="Trajectory file (see below).")],
     outfile: Annotated[Path, typer.Option("--out", metavar="FILE", show_default=False,
-                                          help="Output CSV, written atomically.")],
+                                          help="Trajectory file to write, atomically.")],
     design: DesignOption = "wu2017",
     friction: Annotated[bool, typer.Option(
         "--friction/--no-friction", help="Add the design's viscous and Coulomb friction.")] = True,
+    motor: MotorOption = False,
 ) -> None:
     """Inverse dynamics: joint-side torques tau1..tau5 (N m) of a joint trajectory.
 
@@ -118,12 +96,19 @@ def torques(
     the whole file.
     """
     with exit_on_error("torques"):
+        check_outputs({"--out": outfile})
         robot = load_robot(design)
-        traj = read_trajectory(infile)
-        tau = Dynamics(robot).inverse_dynamics(traj.q, traj.qd, traj.qdd, friction=friction)
-        body = [[format_number(v) for v in (*a, *b)]
-                for a, b in zip(traj.rows(), tau, strict=True)]
-        write_atomic(outfile, csv_text([*TRAJECTORY_COLUMNS, *TORQUE_COLUMNS], body))
+        traj = read_trajectory(infile, need=("q", "qd", "qdd"))
+        _check_plausible(traj, robot.design, infile)
+        with np.errstate(over="ignore", invalid="ignore"):
+            tau = Dynamics(robot).inverse_dynamics(traj.q, traj.qd, traj.qdd, friction=friction)
+        _check_torques(tau, traj, robot.design)
+        planned = {k: v for k, v in traj.metadata.items() if k != "options"}  # not ours
+        write_trajectory(outfile, replace(traj, tau=tau, motor=None, metadata=planned),
+                         design=robot.design,
+                         motor=motor, metadata={"command": "hybrid5 torques",
+                                                "torques_from": str(infile),
+                                                "friction": friction})
 
 
 def mjcf(
@@ -148,11 +133,14 @@ def mjcf(
 
 
 _TORQUES_EPILOG = (
-    f"Input: a CSV file whose header names the columns {' '.join(TRAJECTORY_COLUMNS)} (time s, "
-    f"joints rad, rates rad/s, accelerations rad/s^2; any order, other columns ignored). Output: "
-    f"the same columns followed by {' '.join(TORQUE_COLUMNS)} (N m, joint side). A joint row "
-    f"outside the workspace stops the command with exit code 3 and writes nothing.\n\n"
-    f"{EXIT_CODES_HELP}")
+    "Input: a trajectory file (docs/trajectory-files.md) as topp and mintime write it, columns "
+    "t_s, theta1_rad..beta_rad, theta1_dot_rad_s.., theta1_ddot_rad_s2.. (SI; the former names "
+    "t, q1..q5, qd1..qd5, qdd1..qdd5 are read too; a column in another unit such as theta1_deg "
+    "is an error). Output: the same trajectory and metadata with tau1_Nm..tau5_Nm (joint side) "
+    "and, with --motor, the motor columns. Rates and accelerations beyond 10 x what the drives "
+    "can do, or torques beyond 1000 x their peak torque, are refused with exit code 2; a joint "
+    "row outside the workspace stops the command with exit code 3. Nothing is written on an "
+    f"error.\n\n{EXIT_CODES_HELP}")
 
 app.command("torques", help=help_text(torques.__doc__), epilog=_TORQUES_EPILOG)(torques)
 app.command("mjcf", help=help_text(mjcf.__doc__), epilog=EXIT_CODES_HELP)(mjcf)

@@ -7,6 +7,7 @@ tool tip; this module only parses, converts units and writes files.
 
 from __future__ import annotations
 
+import time
 import warnings
 from pathlib import Path
 from typing import Annotated
@@ -14,8 +15,8 @@ from typing import Annotated
 import numpy as np
 import typer
 
+from hybrid5.kinematics import InvalidInputError, UnreachablePoseError
 from hybrid5.kinematics.dynamics import Dynamics
-from hybrid5.kinematics.files import save_figure
 from hybrid5.optim.limits import MotionLimits
 from hybrid5.optim.mintime import (
     DEFAULT_INTERVALS,
@@ -28,6 +29,7 @@ from hybrid5.optim.mintime import (
 )
 from hybrid5.optim.status import InaccurateSolutionWarning, InfeasibleError, SolverError
 
+from ..trajectory_file import Trajectory, write_trajectory
 from . import app
 from .common import (
     EXIT_OK,
@@ -36,22 +38,30 @@ from .common import (
     DesignOption,
     MmOption,
     Units,
-    csv_text,
+    atomic_outputs,
+    check_outputs,
     exit_on_error,
-    format_number,
     help_text,
     json_text,
     load_robot,
     parse_number,
-    write_atomic,
 )
-from .topp import EXIT_INFEASIBLE, EXIT_SOLVER
+from .topp import (
+    EXIT_INFEASIBLE,
+    EXIT_SOLVER,
+    MotorOption,
+    check_rate,
+    check_samples,
+    command_times,
+)
 
 MINTIME_EXIT_HELP = (
     "Exit codes: 0 success; 2 bad input (unreachable or non-finite poses, a pose inside a box or "
-    "below the floor; nothing is written); 4 no motion satisfies the constraints; 5 solver "
-    "failure (not converged)."
+    "below the floor; nothing is written); 4 no motion satisfies the constraints (a pose that "
+    "cannot be held, no path inside the workspace); 5 solver failure (not converged)."
 )
+#: The planner's names of the two poses and the options that give them.
+POSE_OPTIONS = {"start": "--from", "goal": "--to"}
 
 Pose = tuple[float, float, float, float, float]
 BOX_LABELS = ("x_min", "y_min", "z_min", "x_max", "y_max", "z_max")
@@ -93,15 +103,18 @@ def _mintime(
     mujoco: Annotated[bool, typer.Option(
         "--mujoco", help="Also run the trajectory in MuJoCo on its own torques and report the "
         "tracking error.")] = False,
+    motor: MotorOption = False,
     mm: MmOption = False,
     deg: DegOption = False,
 ) -> None:
+    options = dict(locals())
     with exit_on_error("mintime"):
         code = run_mintime(start=start, goal=goal, out=out, floor=floor, keep_out=keep_out or [],
                            obstacle=obstacle, clearance=clearance, intervals=intervals,
                            design=design, rate=rate, tool_speed=tool_speed,
                            tool_acceleration=tool_acceleration, summary=summary, plots=plots,
-                           mujoco=mujoco, units=Units(mm=mm, deg=deg))
+                           mujoco=mujoco, units=Units(mm=mm, deg=deg), motor=motor,
+                           options=options)
     raise typer.Exit(code)
 
 
@@ -111,10 +124,11 @@ _mintime.__doc__ = help_text(f"""
     floor and keep-out boxes for the tool tip. Starts from the time-optimal motion along the
     straight line (or a gate path over the boxes) and reports the gain over it.
 
-    Writes the trajectory CSV (columns t, q1..q5, qd1..qd5, qdd1..qdd5, tau1..tau5 in s, rad,
-    rad/s, rad/s^2, N*m) at --rate Hz and a JSON summary (duration, warm start and gain, the
-    check between nodes, timings). --mm and --deg apply to the poses, --floor, --keep-out and
-    --clearance; the outputs are SI.
+    Writes the trajectory file (docs/trajectory-files.md: '# key: value' metadata lines, then
+    columns t_s, theta1_rad..beta_rad, theta1_dot_rad_s.., theta1_ddot_rad_s2.., tau1_Nm..tau5_Nm,
+    motor columns with --motor) sampled exactly every 1/--rate s, the goal held at the end, and
+    a JSON summary (duration, warm start and gain, the check between nodes, timings). --mm and
+    --deg apply to the poses, --floor, --keep-out and --clearance; the outputs are SI.
 
     {MINTIME_EXIT_HELP}
 """)
@@ -131,24 +145,54 @@ def _box_values(text: str, k: int) -> np.ndarray:
                      for f, name in zip(fields, BOX_LABELS, strict=True)])
 
 
+def _pose_error(err: Exception, poses: dict) -> CliError:
+    """A planner error about ``start``/``goal`` as one naming ``--from``/``--to`` (code 2)."""
+    text = str(err)
+    for what, option in POSE_OPTIONS.items():
+        if text.startswith(f"{what}:") or f"the {what} pose" in text:
+            text = text.replace(f"{what}:", f"{option} {poses[what]}:", 1)
+            return CliError(text.replace(f"the {what} pose", f"the {option} pose"))
+    return CliError(text)
+
+
 def run_mintime(*, start, goal, out: Path, floor, keep_out, obstacle: bool, clearance: float,
                 intervals: int, design: str, rate: float, tool_speed, tool_acceleration,
-                summary: Path | None, plots: Path | None, mujoco: bool, units: Units) -> int:
+                summary: Path | None, plots: Path | None, mujoco: bool, units: Units,
+                motor: bool = False, options: dict | None = None) -> int:
     """The command's work; returns the exit code (errors raise :class:`CliError`)."""
+    t_start = time.perf_counter()
+    summary_path = out.with_suffix(".json") if summary is None else summary
+    figures = {}
+    if plots is not None:
+        if not plots.is_dir():
+            raise CliError(f"--plots: folder {str(plots)!r} does not exist")
+        figures = {plots / "mintime_path.png": plot_tool_path,
+                   plots / "mintime_torques.png": plot_torques}
+    check_outputs({"--out": out, "--summary": summary_path, **{f"--plots ({p.name})": p
+                                                                for p in figures}})
+    rate = check_rate(rate)
     robot = load_robot(design)
     length = units.scale("length")
     a = units.to_si(np.asarray(start, dtype=float), POSE_KINDS)
     b = units.to_si(np.asarray(goal, dtype=float), POSE_KINDS)
+    shown = {what: " ".join(f"{v:g}" for v in pose) for what, pose in (("start", start),
+                                                                       ("goal", goal))}
+    for what, pose in (("start", a), ("goal", b)):
+        try:
+            robot.ik(pose, strict=True)
+        except UnreachablePoseError as err:
+            reason = str(err).split(" is unreachable: ", 1)[-1]
+            raise CliError(f"{POSE_OPTIONS[what]} {shown[what]}: unreachable pose: "
+                           f"{reason}") from None
     boxes = [Box.from_bounds(_box_values(text, k) / length, f"box {k}")
              for k, text in enumerate(keep_out)]
     if obstacle:
         boxes.append(standard_obstacle())
-    if plots is not None and not plots.is_dir():
-        raise CliError(f"--plots: folder {str(plots)!r} does not exist")
     planner = MinTimePlanner(robot, Dynamics(robot))
+    phases = {"setup": time.perf_counter() - t_start}
     try:
         limits = MotionLimits.from_design(robot.design, tool_speed=tool_speed,
-                                    tool_acceleration=tool_acceleration)
+                                          tool_acceleration=tool_acceleration)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", InaccurateSolutionWarning)
             result = planner.solve(a, b, limits=limits,
@@ -156,29 +200,36 @@ def run_mintime(*, start, goal, out: Path, floor, keep_out, obstacle: bool, clea
                                    keep_out=boxes, clearance=clearance / length,
                                    n_intervals=intervals)
     except InfeasibleError as err:
-        raise CliError(str(err), EXIT_INFEASIBLE) from None
+        raise CliError(str(_pose_error(err, shown)), EXIT_INFEASIBLE) from None
+    except UnreachablePoseError as err:  # the path, not a given pose: no motion in the workspace
+        raise CliError(f"no motion inside the workspace: {err}", EXIT_INFEASIBLE) from None
     except SolverError as err:
         raise CliError(str(err), EXIT_SOLVER) from None
+    except InvalidInputError as err:
+        raise _pose_error(err, shown) from None
+    phases["solve"] = time.perf_counter() - t_start - phases["setup"]
     for w in caught:
         typer.echo(f"hybrid5 mintime: warning: {w.message}", err=True)
     if mujoco:
         track_in_mujoco(result)
+    n_samples = check_samples(rate, result.duration)
+    t_out = time.perf_counter()
     samples = result.sample(rate)
-    header = ["t"] + [f"{k}{j}" for k in ("q", "qd", "qdd", "tau") for j in range(1, 6)]
-    data = np.column_stack([samples.t, samples.q, samples.qd, samples.qdd, samples.tau])
-    summary_path = out.with_suffix(".json") if summary is None else summary
+    trajectory = Trajectory(samples.t, samples.q, samples.qd, samples.qdd, tau=samples.tau)
     info = result.summary()
-    info.update({"design": robot.design.name, "rate_hz": rate, "samples": int(data.shape[0]),
-                 "csv": str(out)})
-    write_atomic(out, csv_text(header, [[format_number(v) for v in row] for row in data]))
-    write_atomic(summary_path, json_text(info))
-    written = [str(out), str(summary_path)]
-    if plots is not None:
-        for name, plot in (("mintime_path.png", plot_tool_path), ("mintime_torques.png",
-                                                                   plot_torques)):
-            ax = plot(result)
-            save_figure(ax.figure, plots / name, dpi=120)
-            written.append(str(plots / name))
+    info.update({"design": robot.design.name, "design_digest": robot.design.digest,
+                 "rate_hz": rate, "samples": n_samples, "csv": str(out)})
+    axes = [plot(result) for plot in figures.values()]
+    phases["sampling"] = time.perf_counter() - t_out
+    info["times_s"] = command_times(phases, t_start)
+    with atomic_outputs(out, summary_path, *figures) as (tmp_csv, tmp_json, *tmp_png):
+        write_trajectory(tmp_csv, trajectory, design=robot.design, motor=motor,
+                         metadata={"limits": limits.as_dict(), "command": "hybrid5 mintime",
+                                   "options": options or {}})
+        tmp_json.write_text(json_text(info), encoding="utf-8")
+        for ax, tmp in zip(axes, tmp_png, strict=True):
+            ax.figure.savefig(tmp, format="png", dpi=120)
+    written = [str(out), str(summary_path), *map(str, figures)]
     ver = result.verification
     line = (f"duration {result.duration:.6f} s ({result.status.value}, {intervals} intervals, "
             f"{result.stats.iterations} IPOPT iterations); warm start {result.warm_duration:.6f} "

@@ -8,6 +8,8 @@ tool and acceleration limits); this module only parses, converts units and write
 
 from __future__ import annotations
 
+import math
+import time
 from pathlib import Path
 from typing import Annotated
 
@@ -23,6 +25,7 @@ from hybrid5.optim.paths import CYCLE_BLEND, CYCLE_CENTRE, JointPath, standard_c
 from hybrid5.optim.status import InfeasibleError, SolverError
 from hybrid5.optim.topp import DEFAULT_GRIDPOINTS, topp
 
+from ..trajectory_file import Trajectory, write_trajectory
 from . import app
 from .common import (
     EXIT_OK,
@@ -32,14 +35,14 @@ from .common import (
     DesignOption,
     MmOption,
     Units,
-    csv_text,
+    atomic_outputs,
+    check_outputs,
+    check_size,
     exit_on_error,
-    format_number,
     help_text,
     json_text,
     load_robot,
     read_csv_table,
-    write_atomic,
 )
 
 #: No admissible motion under the limits (heavy payload, boundary speeds...).
@@ -51,6 +54,45 @@ TOPP_EXIT_HELP = (
     "Exit codes: 0 success; 2 bad input (nothing is written); 3 the path leaves the workspace; "
     "4 no motion satisfies the limits; 5 solver failure."
 )
+
+#: Memory estimates (bytes) and time estimates (s), measured on the standard cycle with margin
+#: (docs/cli.md): per TOPP-RA gridpoint, per jerk-limited NLP gridpoint, per written sample.
+GRIDPOINT_BYTES, GRIDPOINT_SECONDS = 50e3, 2e-3
+JERK_GRIDPOINT_BYTES, JERK_GRIDPOINT_SECONDS = 250e3, 0.1
+SAMPLE_BYTES = 8e3
+MotorOption = Annotated[bool, typer.Option(
+    "--motor", help="Add the motor-side columns motor<j>_angle_rad, motor<j>_speed_rad_s, "
+    "motor<j>_torque_Nm (through the design's gear ratios).")]
+
+
+def check_rate(rate: float) -> float:
+    """``--rate`` as a finite float > 0 (code 2 otherwise)."""
+    r = float(rate)
+    if not (math.isfinite(r) and r > 0.0):
+        raise CliError(f"--rate {rate!r} Hz: must be finite and > 0 (e.g. 1000)")
+    return r
+
+
+def check_samples(rate: float, duration: float) -> int:
+    """The number of samples of a ``duration`` (s) motion at ``rate`` (Hz); code 2 when they
+    would not fit in memory (:func:`~hybrid5.studies.cli.common.check_size`)."""
+    count = math.ceil(duration * rate - 1e-9) + 1 if math.isfinite(duration * rate) else math.inf
+    check_size(f"--rate {rate:g} Hz over {duration:.6g} s ({count:.3g} samples)", count,
+               SAMPLE_BYTES)
+    return int(count)
+
+
+def write_outputs(out: Path, summary: Path, trajectory: Trajectory, info: dict, *, design,
+                  motor: bool, metadata: dict) -> None:
+    """The trajectory file and its JSON summary, both or neither (targets kept on error)."""
+    with atomic_outputs(out, summary) as (tmp_csv, tmp_json):
+        write_trajectory(tmp_csv, trajectory, design=design, motor=motor, metadata=metadata)
+        tmp_json.write_text(json_text(info), encoding="utf-8")
+
+
+def command_times(phases: dict[str, float], start: float) -> dict[str, float]:
+    """``times_s`` of a command: its phases (s) and ``total``, the wall time since ``start``."""
+    return {**phases, "total": time.perf_counter() - start}
 
 
 def _topp(
@@ -93,16 +135,19 @@ def _topp(
     summary: Annotated[Path | None, typer.Option(
         "--summary", help="JSON summary to write; default next to --out with suffix .json.")]
     = None,
+    motor: MotorOption = False,
     mm: MmOption = False,
     deg: DegOption = False,
 ) -> None:
+    options = dict(locals())
     with exit_on_error("topp"):
         code = run_topp(out=out, cycle=cycle, waypoints=waypoints, center=center,
                         blend_radius=blend_radius, design=design, rate=rate,
                         gridpoints=gridpoints, tool_speed=tool_speed,
                         tool_acceleration=tool_acceleration, summary=summary,
                         units=Units(mm=mm, deg=deg), jerk=jerk, jerk_limited=jerk_limited,
-                        tool_jerk=tool_jerk, blend=blend, strut_force=strut_force)
+                        tool_jerk=tool_jerk, blend=blend, strut_force=strut_force, motor=motor,
+                        options=options)
     raise typer.Exit(code)
 
 
@@ -112,10 +157,13 @@ _topp.__doc__ = help_text(f"""
     --jerk-limited or --tool-jerk, jerk-limited (third-order TOPP: rest to rest at zero
     acceleration, on curvature-continuous corner blends by default).
 
-    Writes the trajectory CSV (columns t, q1..q5, qd1..qd5, qdd1..qdd5, tau1..tau5 in s, rad,
-    rad/s, rad/s^2, N*m, and qddd1..qddd5 in rad/s^3 when jerk-limited) at --rate Hz and a JSON
-    summary (duration, binding limits, the check between gridpoints, timings). --mm and --deg
-    apply to --center, --blend-radius and the waypoint file; the outputs are SI.
+    Writes the trajectory file (docs/trajectory-files.md: '# key: value' metadata lines with
+    the design, its digest, the rate and the limits, then columns t_s, theta1_rad..beta_rad,
+    theta1_dot_rad_s.., theta1_ddot_rad_s2.., tau1_Nm..tau5_Nm, theta1_dddot_rad_s3.. when
+    jerk-limited, motor columns with --motor) sampled exactly every 1/--rate s, the end held,
+    and a JSON summary (duration, binding limits, the check between gridpoints, path notes,
+    timings). Every limit holds within 0.1 % between gridpoints (1 % jerk-limited). --mm and --deg apply to
+    --center, --blend-radius and the waypoint file; the outputs are SI.
 
     {TOPP_EXIT_HELP}
 """)
@@ -125,8 +173,13 @@ app.command("topp", help=_topp.__doc__)(_topp)
 def run_topp(*, out: Path, cycle: bool, waypoints: Path | None, center, blend_radius,
              design: str, rate: float, gridpoints: int | None, tool_speed, tool_acceleration,
              summary: Path | None, units: Units, jerk=None, jerk_limited: bool = False,
-             tool_jerk=None, blend: str | None = None, strut_force=None) -> int:
+             tool_jerk=None, blend: str | None = None, strut_force=None, motor: bool = False,
+             options: dict | None = None) -> int:
     """The command's work; returns the exit code (errors raise :class:`CliError`)."""
+    start = time.perf_counter()
+    summary_path = out.with_suffix(".json") if summary is None else summary
+    check_outputs({"--out": out, "--summary": summary_path})
+    rate = check_rate(rate)
     if cycle == (waypoints is not None):
         raise CliError("give exactly one of --cycle and --waypoints FILE")
     if center is not None and not cycle:
@@ -137,6 +190,12 @@ def run_topp(*, out: Path, cycle: bool, waypoints: Path | None, center, blend_ra
     blend = ("smooth" if with_jerk else "arc") if blend is None else blend
     if blend not in ("arc", "smooth"):
         raise CliError(f"--blend {blend!r}: expected arc or smooth")
+    n_grid = gridpoints or (DEFAULT_JERK_GRIDPOINTS if with_jerk else DEFAULT_GRIDPOINTS)
+    if n_grid < 2:
+        raise CliError(f"--gridpoints {gridpoints}: must be >= 2")
+    check_size(f"--gridpoints {n_grid}", n_grid,
+               *((JERK_GRIDPOINT_BYTES, JERK_GRIDPOINT_SECONDS) if with_jerk
+                 else (GRIDPOINT_BYTES, GRIDPOINT_SECONDS)))
     robot = load_robot(design)
     length = units.scale("length")
     if cycle:
@@ -148,6 +207,7 @@ def run_topp(*, out: Path, cycle: bool, waypoints: Path | None, center, blend_ra
         poses = units.to_si(poses, ["length"] * 3 + ["angle"] * 2)
         kwargs = {} if blend_radius is None else {"blend_radius": blend_radius / length}
         tool_path = waypoint_path(poses, blend=blend, **kwargs)
+    phases = {}
     try:
         joint_path = JointPath(robot, tool_path)
         extra = () if strut_force is None else (StrutForceLimit(strut_force,
@@ -157,33 +217,37 @@ def run_topp(*, out: Path, cycle: bool, waypoints: Path | None, center, blend_ra
                                           jerk=jerk_limited, joint_jerk=jerk, tool_jerk=tool_jerk,
                                           extra=extra)
         dynamics = Dynamics(robot)
+        phases["setup"] = time.perf_counter() - start
         if with_jerk:
-            result = topp_jerk(joint_path, limits, dynamics=dynamics,
-                               n_gridpoints=gridpoints or DEFAULT_JERK_GRIDPOINTS)
+            result = topp_jerk(joint_path, limits, dynamics=dynamics, n_gridpoints=n_grid)
         else:
-            result = topp(joint_path, limits, dynamics=dynamics,
-                          n_gridpoints=gridpoints or DEFAULT_GRIDPOINTS)
+            result = topp(joint_path, limits, dynamics=dynamics, n_gridpoints=n_grid)
+        phases["solve"] = time.perf_counter() - start - phases["setup"]
     except InfeasibleError as err:
         code = EXIT_UNREACHABLE if err.which.startswith("workspace") else EXIT_INFEASIBLE
         raise CliError(str(err), code) from None
     except SolverError as err:
         raise CliError(str(err), EXIT_SOLVER) from None
+    n_samples = check_samples(rate, result.duration)
+    t_out = time.perf_counter()
     samples = result.sample(rate)
-    header = ["t"] + [f"{k}{j}" for k in ("q", "qd", "qdd", "tau") for j in range(1, 6)]
-    columns = [samples.t, samples.q, samples.qd, samples.qdd, samples.tau]
-    if samples.qddd is not None:
-        header += [f"qddd{j}" for j in range(1, 6)]
-        columns.append(samples.qddd)
-    data = np.column_stack(columns)
-    summary_path = out.with_suffix(".json") if summary is None else summary
+    trajectory = Trajectory(samples.t, samples.q, samples.qd, samples.qdd, samples.qddd,
+                            samples.tau)
+    notes = list(tool_path.notes)
     info = result.summary()
-    info.update({"design": robot.design.name, "path": "cycle" if cycle else str(waypoints),
-                 "blend": blend, "rate_hz": rate, "samples": int(data.shape[0]),
-                 "csv": str(out), "path_notes": list(tool_path.notes)})
-    write_atomic(out, csv_text(header, [[format_number(v) for v in row] for row in data]))
-    write_atomic(summary_path, json_text(info))
-    for note in tool_path.notes:
+    info.update({"design": robot.design.name, "design_digest": robot.design.digest,
+                 "path": "cycle" if cycle else str(waypoints), "blend": blend, "rate_hz": rate,
+                 "samples": n_samples, "csv": str(out), "path_notes": notes,
+                 "blends_reduced": sum("blend radius reduced" in n for n in notes)})
+    phases["sampling"] = time.perf_counter() - t_out
+    info["times_s"] = command_times(phases, start)
+    write_outputs(out, summary_path, trajectory, info, design=robot.design, motor=motor,
+                  metadata={"limits": limits.as_dict(), "command": "hybrid5 topp",
+                            "options": options or {}})
+    for note in notes:
         typer.echo(f"note: {note}")
+    if result.status.is_inaccurate:
+        typer.echo(f"hybrid5 topp: warning: {result.message}", err=True)
     typer.echo(f"duration {result.duration:.6f} s, {result.s.shape[0]} gridpoints, "
                f"check between gridpoints: max {100 * result.verification.max_violation:+.3f} % "
                f"of a limit; wrote {out} and {summary_path}")
