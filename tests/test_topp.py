@@ -160,7 +160,7 @@ def test_every_default_trajectory_passes_its_verification(cycle_result):
 
 def test_convex_and_toppra_agree_on_the_same_grid(cycle, limits, dynamics):
     grid = make_grid(cycle, 300)
-    ra = topp(cycle, limits, dynamics=dynamics, gridpoints=grid, refine=False)
+    ra = topp(cycle, limits, dynamics=dynamics, gridpoints=grid, refine=False, warn=False)
     cx = convex_topp(cycle, limits, dynamics=dynamics, gridpoints=grid)
     assert cx.status is Status.OPTIMAL
     assert cx.solution["duration"] == pytest.approx(ra.duration, rel=5e-3)
@@ -212,14 +212,14 @@ def test_collocation_violates_between_gridpoints_and_refinement_repairs_it(cycle
 
 def test_seidel_failure_falls_back_to_the_socp(cycle, limits, dynamics, monkeypatch):
     grid = make_grid(cycle, 200)
-    ref = topp(cycle, limits, dynamics=dynamics, gridpoints=grid, refine=False)
+    ref = topp(cycle, limits, dynamics=dynamics, gridpoints=grid, refine=False, warn=False)
 
     def broken(cons, sd_start, sd_end):
         return Profile(np.full(cons.s.shape, np.nan), Status.NUMERICAL_ERROR,
                        "TOPP-RA (seidel): forced failure", "toppra-seidel", 0)
 
     monkeypatch.setattr(topp_solve, "solve_toppra", broken)
-    res = topp(cycle, limits, dynamics=dynamics, gridpoints=grid, refine=False)
+    res = topp(cycle, limits, dynamics=dynamics, gridpoints=grid, refine=False, warn=False)
     assert res.success
     assert res.stats.solver == "clarabel-socp"
     assert res.stats.attempts == 2

@@ -169,6 +169,10 @@ def test_sizes_refused_before_allocating(runner, tmp_path):
     assert res.exit_code == 2
     assert "--gridpoints 1000000000000: needs about" in res.output
     assert "GB of memory" in res.output
+    for bad in ("0", "1", "-3"):
+        res = runner.invoke(app, ["topp", "--cycle", "--gridpoints", bad, "--out", str(out)])
+        assert res.exit_code == 2
+        assert f"--gridpoints {bad}: must be >= 2" in res.output
     for bad in ("0", "-5", "inf", "nan"):
         res = runner.invoke(app, ["topp", "--cycle", "--rate", bad, "--out", str(out)])
         assert res.exit_code == 2

@@ -138,9 +138,10 @@ _TORQUES_EPILOG = (
     "t, q1..q5, qd1..qd5, qdd1..qdd5 are read too; a column in another unit such as theta1_deg "
     "is an error). Output: the same trajectory and metadata with tau1_Nm..tau5_Nm (joint side) "
     "and, with --motor, the motor columns. Rates and accelerations beyond 10 x what the drives "
-    "can do, or torques beyond 1000 x their peak torque, are refused with exit code 2; a joint "
-    "row outside the workspace stops the command with exit code 3. Nothing is written on an "
-    f"error.\n\n{EXIT_CODES_HELP}")
+    "can do, or torques beyond 1000 x their peak torque, are refused.\n\n"
+    "Exit codes: 0 success; 2 bad input (unknown design, malformed file, wrong unit, missing "
+    "column, non-finite or implausible value; nothing is written); 3 a joint row outside the "
+    "workspace (nothing is written).")
 
 app.command("torques", help=help_text(torques.__doc__), epilog=_TORQUES_EPILOG)(torques)
 app.command("mjcf", help=help_text(mjcf.__doc__), epilog=EXIT_CODES_HELP)(mjcf)

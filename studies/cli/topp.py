@@ -190,7 +190,8 @@ def run_topp(*, out: Path, cycle: bool, waypoints: Path | None, center, blend_ra
     blend = ("smooth" if with_jerk else "arc") if blend is None else blend
     if blend not in ("arc", "smooth"):
         raise CliError(f"--blend {blend!r}: expected arc or smooth")
-    n_grid = gridpoints or (DEFAULT_JERK_GRIDPOINTS if with_jerk else DEFAULT_GRIDPOINTS)
+    n_grid = ((DEFAULT_JERK_GRIDPOINTS if with_jerk else DEFAULT_GRIDPOINTS) if gridpoints is None
+              else gridpoints)
     if n_grid < 2:
         raise CliError(f"--gridpoints {gridpoints}: must be >= 2")
     check_size(f"--gridpoints {n_grid}", n_grid,
