@@ -219,3 +219,21 @@ def test_shrunk_blends_are_reported(runner, tmp_path):
     info = json.loads(out.with_suffix(".json").read_text())
     assert info["blends_reduced"] == 2
     assert any("blend radius reduced" in n for n in info["path_notes"])
+
+
+@pytest.mark.slow  # one IPOPT solve and two dynamics builds (~30 s)
+def test_mintime_file_is_read_by_torques_without_loss(runner, tmp_path, design):
+    out, again = tmp_path / "m.csv", tmp_path / "m_tau.csv"
+    res = runner.invoke(app, ["mintime", "--from", "-0.1", "0", "-0.85", "0", "0", "--to", "0.1",
+                              "0", "-0.85", "0", "0", "--intervals", "12", "--rate", "500",
+                              "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    traj = read_trajectory(out, need=("q", "qd", "qdd", "tau"))
+    assert np.array_equal(traj.t, np.arange(traj.t.shape[0]) / 500.0)
+    assert traj.metadata["command"] == "hybrid5 mintime"
+    assert traj.metadata["design_digest"] == design.digest
+    res = runner.invoke(app, ["torques", "--in", str(out), "--out", str(again)])
+    assert res.exit_code == 0, res.output
+    back = read_trajectory(again, need=("q", "qd", "qdd", "tau"))
+    assert np.array_equal(back.q, traj.q)
+    np.testing.assert_allclose(back.tau, traj.tau, rtol=1e-12, atol=1e-12)
