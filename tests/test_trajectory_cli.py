@@ -237,3 +237,21 @@ def test_mintime_file_is_read_by_torques_without_loss(runner, tmp_path, design):
     back = read_trajectory(again, need=("q", "qd", "qdd", "tau"))
     assert np.array_equal(back.q, traj.q)
     np.testing.assert_allclose(back.tau, traj.tau, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.slow  # one jerk-limited solve (~30 s)
+def test_jerk_limited_file_holds_every_limit_to_a_tenth_of_a_percent(runner, tmp_path, design):
+    from hybrid5.kinematics import Robot
+    from hybrid5.kinematics.dynamics import Dynamics
+
+    out = tmp_path / "j.csv"
+    res = runner.invoke(app, ["topp", "--cycle", "--jerk-limited", "--rate", "5000", "--out",
+                              str(out)])
+    assert res.exit_code == 0, res.output
+    traj = read_trajectory(out, need=("q", "qd", "qdd", "qddd", "tau"))
+    tau = Dynamics(Robot(design)).inverse_dynamics(traj.q, traj.qd, traj.qdd)
+    drives = design.drives
+    assert np.abs(tau / drives.peak_torque).max() <= 1.001
+    assert np.abs(traj.qd / drives.max_speed).max() <= 1.001
+    assert np.abs(traj.qddd / drives.max_jerk).max() <= 1.001
+    assert json.loads(out.with_suffix(".json").read_text())["verification"]["tol"] == 1e-3

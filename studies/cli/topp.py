@@ -23,7 +23,7 @@ from hybrid5.optim.jerk import DEFAULT_JERK_GRIDPOINTS, topp_jerk
 from hybrid5.optim.limits import MotionLimits, StrutForceLimit
 from hybrid5.optim.paths import CYCLE_BLEND, CYCLE_CENTRE, JointPath, standard_cycle, waypoint_path
 from hybrid5.optim.status import InfeasibleError, SolverError
-from hybrid5.optim.topp import DEFAULT_GRIDPOINTS, topp
+from hybrid5.optim.topp import DEFAULT_GRIDPOINTS, TOPP_TOL, topp
 
 from ..trajectory_file import Trajectory, write_trajectory
 from . import app
@@ -162,7 +162,7 @@ _topp.__doc__ = help_text(f"""
     theta1_dot_rad_s.., theta1_ddot_rad_s2.., tau1_Nm..tau5_Nm, theta1_dddot_rad_s3.. when
     jerk-limited, motor columns with --motor) sampled exactly every 1/--rate s, the end held,
     and a JSON summary (duration, binding limits, the check between gridpoints, path notes,
-    timings). Every limit holds within 0.1 % between gridpoints (1 % jerk-limited). --mm and --deg apply to
+    timings). Every limit holds within 0.1 % between gridpoints. --mm and --deg apply to
     --center, --blend-radius and the waypoint file; the outputs are SI.
 
     {TOPP_EXIT_HELP}
@@ -220,7 +220,9 @@ def run_topp(*, out: Path, cycle: bool, waypoints: Path | None, center, blend_ra
         dynamics = Dynamics(robot)
         phases["setup"] = time.perf_counter() - start
         if with_jerk:
-            result = topp_jerk(joint_path, limits, dynamics=dynamics, n_gridpoints=n_grid)
+            # the jerk solver's own default check is 1 %: deliver 0.1 % as for TOPP-RA
+            result = topp_jerk(joint_path, limits, dynamics=dynamics, n_gridpoints=n_grid,
+                               verify_tol=TOPP_TOL)
         else:
             result = topp(joint_path, limits, dynamics=dynamics, n_gridpoints=n_grid)
         phases["solve"] = time.perf_counter() - start - phases["setup"]
