@@ -84,7 +84,7 @@ class TrajectoryFileError(InvalidInputError):
     column, and what is expected."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # arrays: compare fields with numpy
 class MotorSide:
     r"""Motor-side motion of the five drives, each (N, 5), through the gear ratios :math:`N_j`.
 
@@ -108,7 +108,7 @@ def motor_side(q, qd, tau, drives: Drives) -> MotorSide:
                      np.asarray(tau, dtype=float) / n)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # arrays: compare fields with numpy
 class Trajectory:
     """A sampled joint trajectory, N samples, SI units, joints in the order :data:`JOINT_NAMES`.
 
