@@ -15,10 +15,6 @@ import pytest
 from typer.testing import CliRunner
 
 from hybrid5.kinematics import Design, InvalidInputError
-from hybrid5.kinematics.dynamics import Dynamics
-from hybrid5.optim.limits import MotionLimits
-from hybrid5.optim.paths import JointPath, standard_cycle
-from hybrid5.optim.topp import topp
 from hybrid5.studies.cli import app
 from hybrid5.studies.execution import (
     ControllerConfig,
@@ -28,25 +24,24 @@ from hybrid5.studies.execution import (
     simulate,
 )
 from hybrid5.studies.execution.video import gl_unavailable, render_frames, write_video
-from hybrid5.studies.trajectory_file import Trajectory, read_trajectory, write_trajectory
+from hybrid5.studies.report_base import shared_dynamics
+from hybrid5.studies.trajectory_file import Trajectory, read_trajectory
 
 NO_GL = gl_unavailable()
 
 
 @pytest.fixture(scope="module")
-def dyn(robot):
-    return Dynamics(robot)
+def dyn(design):
+    """The process's one compiled model of the design, as the command line uses it."""
+    return shared_dynamics(design)
 
 
 @pytest.fixture(scope="module")
-def cycle_file(tmp_path_factory, dyn, design):
-    """The standard-cycle TOPP trajectory at 1 kHz, written and read back as a trajectory file
-    (what ``hybrid5 topp --cycle --out traj.csv`` gives)."""
-    result = topp(JointPath(dyn.robot, standard_cycle()), MotionLimits.from_design(design),
-                  dynamics=dyn)
-    s = result.sample(1000.0)
+def cycle_file(tmp_path_factory):
+    """The issue's input: ``hybrid5 topp --cycle --out traj.csv`` (torque-only, 1 kHz)."""
     path = tmp_path_factory.mktemp("sim") / "traj.csv"
-    write_trajectory(path, Trajectory(s.t, s.q, qd=s.qd, qdd=s.qdd, tau=s.tau), design=design)
+    res = CliRunner().invoke(app, ["topp", "--cycle", "--out", str(path)])
+    assert res.exit_code == 0, res.output
     return path
 
 

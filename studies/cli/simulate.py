@@ -161,6 +161,7 @@ def run_simulate(*, infile: Path, out: Path, design: str, config: Path | None,
                  video: Path | None, slowdown: float = 10.0) -> int:
     """The command's work; returns the exit code (errors raise :class:`CliError`)."""
     from hybrid5.studies.execution import SimulationConfig, simulate
+    from hybrid5.studies.report_base import shared_dynamics
     from hybrid5.studies.trajectory_file import read_trajectory
 
     summary = out.with_suffix(".json") if summary is None else summary
@@ -183,7 +184,8 @@ def run_simulate(*, infile: Path, out: Path, design: str, config: Path | None,
             raise CliError(f"--slowdown = {slowdown!r}: must be a finite number > 0")
     trajectory = read_trajectory(infile, need=("q", "qd"))
     try:
-        result = simulate(robot.design, trajectory, sim_config)
+        result = simulate(robot.design, trajectory, sim_config,
+                          dynamics=shared_dynamics(robot.design))
     except SolverError as err:
         raise CliError(str(err), EXIT_NUMERICAL) from None
     write_simulation(out, result, command=f"hybrid5 simulate --in {infile}")
