@@ -25,7 +25,7 @@ from hybrid5.studies.execution import (
 )
 from hybrid5.studies.execution.video import gl_unavailable, render_frames, write_video
 from hybrid5.studies.report_base import shared_dynamics
-from hybrid5.studies.trajectory_file import Trajectory, read_trajectory
+from hybrid5.studies.trajectory_file import Trajectory, read_trajectory, write_trajectory
 
 NO_GL = gl_unavailable()
 
@@ -135,8 +135,18 @@ def test_config_validation():
     ]:
         with pytest.raises(InvalidInputError, match=match):
             SimulationConfig.from_toml(text, source="sim.toml")
+    design = Design.load("wu2017")
     with pytest.raises(InvalidInputError, match="removes more than"):
-        MismatchConfig(payload_mass=-1.0).plant(Design.load("wu2017"))
+        MismatchConfig(payload_mass=-1.0).plant(design)
+    plant = MismatchConfig(payload_mass=0.5, mass_scale=1.1, viscous_friction=0.3,
+                           coulomb_friction=(1, 1, 1, 0, 0)).plant(design)
+    assert plant.body.arm_mass == pytest.approx(1.1 * design.body.arm_mass)
+    assert plant.body.tool_inertia_axial == pytest.approx(1.1 * design.body.tool_inertia_axial)
+    assert plant.body.payload_mass == pytest.approx(1.1 * design.body.payload_mass + 0.5)
+    assert plant.body.arm_com == design.body.arm_com
+    np.testing.assert_array_equal(plant.drives.viscous_friction, [0.3] * 5)
+    np.testing.assert_array_equal(plant.drives.coulomb_friction, [1, 1, 1, 0, 0])
+    np.testing.assert_array_equal(plant.drives.rotor_inertia, design.drives.rotor_inertia)
 
 
 def test_bad_trajectories(design, dyn, cycle_file):
@@ -197,7 +207,23 @@ def test_cli_simulate(cycle_file, tmp_path):
     summary = json.loads(out.with_suffix(".json").read_text())
     assert summary["tracking"]["max_error_m"] <= 0.5e-3
     assert (tmp_path / "err.png").stat().st_size > 10_000
+    # the options override the TOML
+    (tmp_path / "sim.toml").write_text("hold_s = 0.06\n[mismatch]\npayload_mass = 0.5\n"
+                                       "viscous_friction = 0.2\n")
+    res = runner.invoke(app, ["simulate", "--in", str(cycle_file), "--out", str(out),
+                              "--config", str(tmp_path / "sim.toml"), "--payload", "0.2"])
+    assert res.exit_code == 0, res.output
+    config = json.loads(out.with_suffix(".json").read_text())["config"]
+    assert config["mismatch"]["payload_mass"] == 0.2
+    assert config["mismatch"]["viscous_friction"] == [0.2] * 5
+    assert config["hold_s"] == 0.06
+    traj = read_trajectory(cycle_file)
+    q = traj.q.copy()
+    q[3:, 3] = 2.0  # the swing beyond alpha_max = 100 deg
+    write_trajectory(tmp_path / "out_of_range.csv", Trajectory(traj.t, q, qd=traj.qd))
     for extra, match in [
+        (["--in", str(tmp_path / "out_of_range.csv")], "sample 3 (t = 0.003 s) is outside the "
+                                                       "design's joint ranges"),
         (["--law", "lqr"], "law = 'lqr': expected one of"),
         (["--bandwidth", "nan"], "bandwidth_hz = nan: must be a finite number"),
         (["--config", str(tmp_path / "bad.toml")], "payload_mass = nan"),

@@ -37,6 +37,7 @@ peak torques against the drives' limits.
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from dataclasses import dataclass, fields
@@ -180,16 +181,19 @@ class Reference:
     q: np.ndarray
     qd: np.ndarray
 
-    def __call__(self, times) -> tuple[np.ndarray, np.ndarray]:
-        """Joints and rates (n, 5) at ``times`` (n,); after the last sample its joints, at rest."""
+    @functools.cached_property
+    def _spline(self):
         from scipy.interpolate import CubicHermiteSpline
 
+        return CubicHermiteSpline(self.t, self.q, self.qd, axis=0)
+
+    def __call__(self, times) -> tuple[np.ndarray, np.ndarray]:
+        """Joints and rates (n, 5) at ``times`` (n,); after the last sample its joints, at rest."""
         times = np.asarray(times, dtype=float)
-        inside = np.clip(times, self.t[0], self.t[-1])
         if self.t.size == 1:
             return np.repeat(self.q, times.size, axis=0), np.zeros((times.size, 5))
-        spline = CubicHermiteSpline(self.t, self.q, self.qd, axis=0)
-        q, qd = spline(inside), spline(inside, 1)
+        inside = np.clip(times, self.t[0], self.t[-1])
+        q, qd = self._spline(inside), self._spline(inside, 1)
         after = times > self.t[-1]
         q[after], qd[after] = self.q[-1], 0.0
         return q, qd
