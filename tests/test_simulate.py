@@ -159,6 +159,8 @@ def test_bad_trajectories(design, dyn, cycle_file):
     other = design.with_geometry(L2=0.72)
     with pytest.raises(InvalidInputError, match="planned for design 'wu2017'"):
         simulate(other, traj)
+    with pytest.raises(InvalidInputError, match="dynamics: a model of design"):
+        simulate(other, Trajectory(traj.t, traj.q, qd=traj.qd), dynamics=dyn)
     with pytest.raises(InvalidInputError, match="raise substeps to at least 2"):
         simulate(design, traj, SimulationConfig(controller=ControllerConfig(substeps=1)),
                  dynamics=dyn)
@@ -262,3 +264,23 @@ def test_report_section_writes_its_files(tmp_path):
     md = write_report(report, tmp_path)
     assert "execution_tracking.png" in md.read_text()
     assert (tmp_path / "execution_torque_only.nc").is_file()
+
+
+def test_divergence_raises(cycle_file, design, dyn, monkeypatch):
+    """A state that blows up (here: made so after 50 steps) is a SolverError naming the time."""
+    import mujoco
+
+    from hybrid5.optim.status import SolverError, Status
+
+    step, calls = mujoco.mj_step, []
+
+    def blowing_up(m, data, nstep=1):
+        step(m, data, nstep=nstep)
+        calls.append(1)
+        if len(calls) == 50:
+            data.qvel[0] = np.inf
+
+    monkeypatch.setattr(mujoco, "mj_step", blowing_up)
+    with pytest.raises(SolverError, match=r"MuJoCo diverged before t = 0.05 s") as err:
+        simulate(design, read_trajectory(cycle_file), dynamics=dyn)
+    assert err.value.status is Status.NUMERICAL_ERROR

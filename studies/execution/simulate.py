@@ -305,6 +305,9 @@ def simulate(design: Design, trajectory, config: SimulationConfig | None = None,
             f"{math.ceil(2 * ctl.period / DEFAULT_SOLREF[0])}")
     _check_design(design, trajectory)
     dynamics = Dynamics(Robot(design)) if dynamics is None else dynamics
+    if dynamics.robot.design != design:
+        raise InvalidInputError(f"dynamics: a model of design {dynamics.robot.design.name!r}, "
+                                f"not of the design simulated, {design.name!r}")
     robot = dynamics.robot
     reference = _checked_reference(robot, trajectory)
     stats = SolveStats(solver="mujoco", attempts=1)
@@ -332,14 +335,16 @@ def simulate(design: Design, trajectory, config: SimulationConfig | None = None,
     q, qd, q_meas, tau = (np.empty((count, 5)) for _ in range(4))
     saturated = np.empty((count, 5), dtype=bool)
     tip, gap = np.empty((count, 3)), np.empty(count)
+    bad_acc = data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
     with stats.timer("run"):
         previous = None
         for k in range(count):  # the closed loop itself: one controller update per period
-            mujoco.mj_kinematics(m, data)  # positions of the current state (mj_step leaves the
-            q[k], qd[k] = plant.joints(data.qpos, data.qvel)  # previous step's)
-            if not (np.isfinite(q[k]).all() and np.isfinite(qd[k]).all()):
-                raise SolverError(f"MuJoCo diverged at t = {float(times[k])!r} s (non-finite state)",
-                                  status=Status.NUMERICAL_ERROR)
+            # MuJoCo resets a diverged state to qpos0 and counts a warning: never report it
+            if bad_acc.number or not np.isfinite(data.qvel).all():
+                raise SolverError(f"MuJoCo diverged before t = {float(times[k])!r} s (bad "
+                                  f"accelerations)", status=Status.NUMERICAL_ERROR)
+            mujoco.mj_kinematics(m, data)  # positions of this state: mj_step leaves the last's
+            q[k], qd[k] = plant.joints(data.qpos, data.qvel)
             tip[k] = data.site_xpos[tip_site]
             gap[k] = max(np.linalg.norm(data.site_xpos[a] - data.site_xpos[b]) for a, b in ends)
             q_meas[k] = read(k, q[k])
