@@ -75,6 +75,16 @@ def arm_ik(p, arm: int, offset, L1, L2, *, elbow_out: bool = True):
         :math:`K/\rho`; the arm assembles iff :math:`|K/\rho| \le 1`.
     """
     a, e, b = arm_frame_coordinates(p, arm, offset)
+    return arm_angle(a, e, b, L1, L2, elbow_out=elbow_out)
+
+
+def arm_angle(a, e, b, L1, L2, *, elbow_out: bool = True):
+    r"""The circle-sphere solution of :func:`arm_ik` from the arm-frame coordinates ``(a, e, b)``
+    of the forearm's far end relative to the hinge (m): ``(theta, K/rho)``.
+
+    Shared by the ideal arms (:func:`arm_ik`) and the as-built ones
+    (:func:`hybrid5.kinematics.as_built.arm_angles`), each with its own ``L1``, ``L2``.
+    """
     k = (L1**2 + a**2 + b**2 + e**2 - L2**2) / (2.0 * L1)
     ratio = k / op.sqrt(a**2 + b**2)
     psi0 = op.atan2(-a, -b)
@@ -148,11 +158,17 @@ def platform_fk(theta1, theta2, theta3, offset, L1, L2):
 
 
 def trilaterate(s1, s2, s3, L2):
-    """The lower intersection of three spheres of radius ``L2`` centred at ``s1, s2, s3``.
+    r"""The lower intersection of three spheres of radius ``L2`` centred at ``s1, s2, s3``.
 
     See :func:`platform_fk` for the construction and the choice of the lower point (the
     centres must be counter-clockwise seen from above). Returns ``(p, discriminant)``.
+    ``L2`` may be a 3-tuple of radii :math:`(\rho_1, \rho_2, \rho_3)` (an as-built robot); then
+    :math:`x = d/2 + (\rho_1^2 - \rho_2^2)/(2d)`, :math:`y` gains
+    :math:`(\rho_1^2 - \rho_3^2)/(2j)` and the discriminant is :math:`\rho_1^2 - x^2 - y^2`
+    (subtracting the first sphere's equation from the others; Fang, "Trilateration and
+    extension to global positioning system navigation", J. Guid. Control Dyn. 9, 1986).
     """
+    radii = L2 if isinstance(L2, tuple) else None
     d12 = op.sub3(s2, s1)
     d13 = op.sub3(s3, s1)
     d = op.norm3(d12)
@@ -163,7 +179,12 @@ def trilaterate(s1, s2, s3, L2):
     ey = op.scale3(1.0 / j, ey_raw)
     ez = op.cross3(ex, ey)
     x = 0.5 * d
+    if radii is not None:
+        x = x + (radii[0] ** 2 - radii[1] ** 2) / (2.0 * d)
     y = (i**2 + j**2 - 2.0 * i * x) / (2.0 * j)
+    if radii is not None:
+        y = y + (radii[0] ** 2 - radii[2] ** 2) / (2.0 * j)
+        L2 = radii[0]
     discriminant = L2**2 - x**2 - y**2
     z = op.sqrt(discriminant)
     p = op.sub3(op.add3(s1, op.add3(op.scale3(x, ex), op.scale3(y, ey))), op.scale3(z, ez))

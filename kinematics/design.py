@@ -1,7 +1,8 @@
 """Robot designs: geometry, joint limits, body model and drives, loaded from validated TOML.
 
 A design file has four tables, ``[geometry]``, ``[limits]``, ``[body]`` and ``[drives]``, plus a
-top-level ``name``. Every key is required, no other key is accepted, and every value is checked
+top-level ``name``, and optionally ``[as_built]`` (:mod:`.as_built`: the robot as it was made;
+absent = the ideal robot). Every key is required, no other key is accepted, and every value is checked
 (finite, positive where a length or mass, ranges with min < max, a reachable workspace). The
 shipped designs live in ``hybrid5/kinematics/designs``; ``Design.load("wu2017")`` reads one by
 name, ``Design.load(path)`` reads any file.
@@ -19,6 +20,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .as_built import AsBuilt
 from .errors import DesignError
 from .files import write_text
 
@@ -237,6 +239,8 @@ class Design:
     limits: JointLimits
     body: Body
     drives: Drives
+    #: The as-built geometry (:class:`.as_built.AsBuilt`), None for the ideal robot.
+    as_built: AsBuilt | None = None
 
     _TABLES: ClassVar[dict[str, type]] = {
         "geometry": Geometry, "limits": JointLimits, "body": Body, "drives": Drives,
@@ -249,7 +253,7 @@ class Design:
         """Build and validate a design from a nested dictionary (the TOML's structure)."""
         if not isinstance(data, dict):
             raise DesignError(f"{source}: a design must be a table, got {type(data).__name__}")
-        allowed = {"name", *cls._TABLES}
+        allowed = {"name", *cls._TABLES, "as_built"}
         unknown = sorted(set(data) - allowed)
         if unknown:
             raise DesignError(f"{source}: unknown key(s) {unknown}; allowed are {sorted(allowed)}")
@@ -265,7 +269,11 @@ class Design:
             raise DesignError(f"{source}: {err}") from None
         design = cls(name=name, **parts)
         design._check_consistency(source)
-        return design
+        if "as_built" not in data:
+            return design
+        as_built = AsBuilt.from_dict(data["as_built"], design.geometry, design.limits,
+                                     source=f"{source}: [as_built]")
+        return cls(name=name, **parts, as_built=as_built)
 
     @classmethod
     def load(cls, name_or_path: str | Path) -> Design:
@@ -338,6 +346,8 @@ class Design:
             out[key] = asdict(getattr(self, key))
         out["drives"] = {k: [float(v) for v in getattr(self.drives, k)]
                          for k in _DRIVE_KEYS + _DRIVE_OPTIONAL if getattr(self.drives, k) is not None}
+        if self.as_built is not None:
+            out["as_built"] = self.as_built.to_dict()
         return out
 
     def to_toml(self) -> str:
@@ -345,7 +355,9 @@ class Design:
         data = self.to_dict()
         lines = ["# hybrid5 design, SI units (m, rad, kg, kg*m^2, N*m, rad/s)",
                  f"name = {_toml_string(data['name'])}"]
-        for table in ("geometry", "limits", "body", "drives"):
+        for table in ("geometry", "limits", "body", "drives", "as_built"):
+            if table not in data:
+                continue
             lines += ["", f"[{table}]"]
             for key, value in data[table].items():
                 text = ("[" + ", ".join(repr(float(v)) for v in value) + "]"
@@ -362,6 +374,14 @@ class Design:
     def save(self, path: str | Path) -> Path:
         """Write the design as TOML to ``path`` atomically (:func:`.files.write_text`); return it."""
         return write_text(path, self.to_toml())
+
+    def with_as_built(self, as_built: AsBuilt | None) -> Design:
+        """A copy with this as-built table (None: the ideal robot), validated like a loaded file."""
+        data = self.to_dict()
+        data.pop("as_built", None)
+        if as_built is not None:
+            data["as_built"] = as_built.to_dict()
+        return Design.from_dict(data, source=f"{self.name} (as built)")
 
     def with_geometry(self, **lengths: float) -> Design:
         """A copy with some geometry values replaced, validated like a loaded file."""

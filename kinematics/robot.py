@@ -15,7 +15,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from . import delta, wrist
+from . import as_built, delta, wrist
 from . import ops as op
 from .constants import LIMIT_TOLERANCE
 from .design import JOINT_NAMES, Design
@@ -143,13 +143,14 @@ def _branch_flag(branch: str) -> bool:
     return branch == "elbow_out"
 
 
-def reachability_margins(p, thetas, ratios, alpha, limits, L2):
+def reachability_margins(p, thetas, ratios, alpha, limits, L2, *, leans=None):
     """Reachability margins (>= 0 when met) in checking order, with their ``(arm, Reason)``.
 
     One formula for numpy batches and CasADi (geometry and limits may be symbols). Per arm:
     assembly ``1 - |K/rho|`` (:func:`.delta.arm_ik`), ``theta_i - theta_min``,
     ``theta_max - theta_i`` (rad) and the cone ``sin(cone) - |h_i·p| / L2`` (dimensionless;
-    ``Robot._excess`` turns a failing one into rad); then the swing range (rad).
+    ``Robot._excess`` turns a failing one into rad); then the swing range (rad). An as-built
+    robot passes its forearms' ``leans`` (:func:`.as_built.leans`, the sines) instead.
 
     Parameters
     ----------
@@ -172,7 +173,7 @@ def reachability_margins(p, thetas, ratios, alpha, limits, L2):
             1.0 - op.fabs(ratios[i]),
             thetas[i] - limits.theta_min,
             limits.theta_max - thetas[i],
-            sin_cone - op.fabs(-s * p[0] + c * p[1]) / L2,
+            sin_cone - (op.fabs(-s * p[0] + c * p[1]) / L2 if leans is None else leans[i]),
         ]
         labels += [(i + 1, Reason.ASSEMBLY), (i + 1, Reason.DRIVE_MIN),
                    (i + 1, Reason.DRIVE_MAX), (i + 1, Reason.CONE)]
@@ -194,6 +195,11 @@ class Robot:
     Poses are ``X = (x, y, z, alpha, beta)``: tool tip (m) and the swing and roll angles (rad).
     Joints are ``q = (theta1, theta2, theta3, alpha, beta)`` (rad). Every method takes one
     ``(5,)`` row or an ``(N, 5)`` batch and returns the matching shape.
+
+    On an as-built design (:mod:`.as_built`) IK, FK, reachability and :attr:`symbolic` ``ik``,
+    ``fk``, ``margins`` are the built robot's (joints commanded, poses true: they differ by the
+    encoder offsets); Jacobians, singularity measures, passive angles and :meth:`points` stay the
+    drawing's (they differ by the tolerances' relative size, about 1e-3).
     """
 
     def __init__(self, design: Design):
@@ -203,6 +209,7 @@ class Robot:
         g = design.geometry
         self._offset, self._L1, self._L2 = g.delta_offset, g.L1, g.L2
         self._L3, self._tool_length = g.L3, g.tool_length
+        self._built = None if design.as_built is None else design.as_built.vector
 
     def __repr__(self) -> str:
         return f"Robot(design={self.design.name!r})"
@@ -210,12 +217,36 @@ class Robot:
     # --- the formulas, on components (shared by numpy and CasADi) ------------------------------
 
     def _platform_of_pose(self, pose_cols):
+        if self._built is not None:
+            return as_built.platform_from_tip(pose_cols[:3], pose_cols[3], self._built)
         return wrist.platform_from_tip(pose_cols[:3], pose_cols[3], self._L3, self._tool_length)
 
     def _thetas_of_platform(self, p, elbow_out: bool):
+        if self._built is not None:
+            return as_built.arm_angles(p, self._built, elbow_out=elbow_out)
         return delta.arm_angles(p, self._offset, self._L1, self._L2, elbow_out=elbow_out)
 
+    def _platform_of_joints(self, thetas):
+        """Platform centre and discriminant of commanded drive angles (three components)."""
+        if self._built is not None:
+            return as_built.platform_fk(thetas, self._built)
+        return delta.platform_fk(*thetas, self._offset, self._L1, self._L2)
+
+    def _tip_of_platform(self, p, alpha_cmd):
+        if self._built is not None:
+            return as_built.tool_tip(p, as_built.swing_rotation(alpha_cmd, self._built), self._built)
+        return wrist.tool_tip(p, alpha_cmd, self._L3, self._tool_length)
+
+    def _wrist(self, alpha, beta, sign: float):
+        """Wrist angles shifted by ``sign`` times the encoder offsets: pose = joints + offsets."""
+        if self._built is None:
+            return alpha, beta
+        return alpha + sign * self._built[21], beta + sign * self._built[22]
+
     def _margins(self, p, thetas, ratios, alpha):
+        if self._built is not None:
+            return reachability_margins(p, thetas, ratios, alpha, self.design.limits, self._L2,
+                                        leans=as_built.leans(p, self._built))
         return reachability_margins(p, thetas, ratios, alpha, self.design.limits, self._L2)
 
     def _excess(self, reason: int, margin: np.ndarray) -> np.ndarray:
@@ -250,7 +281,8 @@ class Robot:
             p = self._platform_of_pose(cols)
             solved = self._thetas_of_platform(p, elbow_out)
             thetas = tuple(s[0] for s in solved)
-            margins, labels = self._margins(p, thetas, tuple(s[1] for s in solved), cols[3])
+            alpha_cmd = self._wrist(cols[3], cols[4], -1.0)[0]
+            margins, labels = self._margins(p, thetas, tuple(s[1] for s in solved), alpha_cmd)
         verdict = self._first_failure(margins, labels)
         return verdict, p, thetas
 
@@ -284,7 +316,7 @@ class Robot:
         """
         rows, single = as_rows(poses, 5, "poses", POSE_NAMES)
         verdict, _, thetas = self._pose_reachability(rows, _branch_flag(branch))
-        joints = np.column_stack([*thetas, rows[:, 3], rows[:, 4]])
+        joints = np.column_stack([*thetas, *self._wrist(rows[:, 3], rows[:, 4], -1.0)])
         return self._finish(joints, verdict, single, strict, rows, "pose", POSE_NAMES)
 
     def fk(self, joints, *, branch: str = "elbow_out", strict: bool = False) -> np.ndarray:
@@ -311,8 +343,8 @@ class Robot:
         rows, single = as_rows(joints, 5, "joints", JOINT_NAMES)
         verdict, p = self._joint_reachability(rows, _branch_flag(branch))
         with np.errstate(all="ignore"):
-            tip = wrist.tool_tip(p, rows[:, 3], self._L3, self._tool_length)
-        poses = np.column_stack([*tip, rows[:, 3], rows[:, 4]])
+            tip = self._tip_of_platform(p, rows[:, 3])
+        poses = np.column_stack([*tip, *self._wrist(rows[:, 3], rows[:, 4], 1.0)])
         return self._finish(poses, verdict, single, strict, rows, "joints", JOINT_NAMES)
 
     def joint_reachability(self, joints, *, branch: str = "elbow_out") -> Reachability:
@@ -323,15 +355,19 @@ class Robot:
     def _joint_reachability(self, rows, elbow_out):
         with np.errstate(all="ignore"):  # huge or non-assembling rows become NaN margins
             thetas = (rows[:, 0], rows[:, 1], rows[:, 2])
-            trig = [(np.cos(t), np.sin(t)) for t in thetas]
-            centres = [delta.virtual_elbow_trig(ct, st, i, self._offset, self._L1)
-                       for i, (ct, st) in enumerate(trig)]
-            p, disc = delta.trilaterate(*centres, self._L2)
+            sign = 1.0 if elbow_out else -1.0
+            if self._built is not None:
+                p, disc = as_built.platform_fk(thetas, self._built)
+                branch = [sign * b for b in as_built.branch_indicators(p, thetas, self._built)]
+            else:
+                trig = [(np.cos(t), np.sin(t)) for t in thetas]
+                centres = [delta.virtual_elbow_trig(ct, st, i, self._offset, self._L1)
+                           for i, (ct, st) in enumerate(trig)]
+                p, disc = delta.trilaterate(*centres, self._L2)
+                branch = [sign * delta.branch_indicator_trig(p, ct, st, i, self._offset, self._L1)
+                          for i, (ct, st) in enumerate(trig)]
             # an assembled delta closes every arm's loop: the IK ratios are within [-1, 1]
             margins, labels = self._margins(p, thetas, (0.0, 0.0, 0.0), rows[:, 3])
-            sign = 1.0 if elbow_out else -1.0
-            branch = [sign * delta.branch_indicator_trig(p, ct, st, i, self._offset, self._L1)
-                      for i, (ct, st) in enumerate(trig)]
         # the delta assembles as a whole or not at all: check it before the per-arm conditions
         margins = [disc / self._L2**2, *margins, *branch]
         labels = [(0, Reason.ASSEMBLY), *labels, *((i + 1, Reason.BRANCH) for i in range(3))]
@@ -394,7 +430,7 @@ class Robot:
         """
         rows, single = as_rows(thetas, 3, "thetas", JOINT_NAMES[:3])
         with np.errstate(all="ignore"):
-            p, _ = delta.platform_fk(*rows.T, self._offset, self._L1, self._L2)
+            p, _ = self._platform_of_joints(tuple(rows.T))
         out = np.column_stack(p)
         return out[0] if single else out
 
@@ -542,14 +578,16 @@ class SymbolicKinematics:
         p = robot._platform_of_pose(pose)
         solved = robot._thetas_of_platform(p, True)
         thetas = tuple(s[0] for s in solved)
-        self.ik = ca.Function("ik", [X], [ca.vertcat(*thetas, X[3], X[4])], ["X"], ["q"])
-        margins, _ = robot._margins(p, thetas, tuple(s[1] for s in solved), X[3])
+        wrist_q = robot._wrist(X[3], X[4], -1.0)
+        self.ik = ca.Function("ik", [X], [ca.vertcat(*thetas, *wrist_q)], ["X"], ["q"])
+        margins, _ = robot._margins(p, thetas, tuple(s[1] for s in solved), wrist_q[0])
         self.margins = ca.Function("margins", [X], [ca.vertcat(*margins)], ["X"], ["m"])
 
-        offset, L1, L2 = robot._offset, robot._L1, robot._L2
-        pq, _ = delta.platform_fk(*joints[:3], offset, L1, L2)
-        tip = wrist.tool_tip(pq, q[3], robot._L3, robot._tool_length)
-        self.fk = ca.Function("fk", [q], [ca.vertcat(*tip, q[3], q[4])], ["q"], ["X"])
+        offset, L1 = robot._offset, robot._L1
+        pq, _ = robot._platform_of_joints(joints[:3])
+        tip = robot._tip_of_platform(pq, q[3])
+        self.fk = ca.Function("fk", [q], [ca.vertcat(*tip, *robot._wrist(q[3], q[4], 1.0))],
+                              ["q"], ["X"])
         jp, _, _ = delta.platform_jacobian(pq, joints[:3], offset, L1)
         jp_mx = ca.vertcat(*(ca.horzcat(*r) for r in jp))
         self.platform_jacobian = ca.Function("platform_jacobian", [q], [jp_mx], ["q"], ["J"])

@@ -170,8 +170,8 @@ def read_csv_table(path: Path, names: Sequence[str], units: Units) -> np.ndarray
     the unit that the flags select (``x_mm`` with ``--mm``, ``x_m`` without); case and
     surrounding spaces do not matter. A header with the other unit (``x_m`` under ``--mm``) is
     an error, so a file cannot be read in the wrong unit. Other columns are ignored. Blank lines
-    are skipped. Every data line must have as many fields as the header and every value read
-    must be a finite number.
+    and ``#`` metadata lines are skipped. Every data line must have as many fields as the header
+    and every value read must be a finite number.
 
     Raises
     ------
@@ -181,7 +181,8 @@ def read_csv_table(path: Path, names: Sequence[str], units: Units) -> np.ndarray
     try:
         text = path.read_text(encoding="utf-8-sig")
         reader = csv.reader(io.StringIO(text), strict=True)
-        lines = [(reader.line_num, fields) for fields in reader if any(f.strip() for f in fields)]
+        lines = [(reader.line_num, fields) for fields in reader if any(f.strip() for f in fields)
+                 and not fields[0].lstrip().startswith("#")]
     except UnicodeDecodeError as err:
         raise CliError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
     except csv.Error as err:
