@@ -93,7 +93,7 @@ class AsBuilt:
                               f"got {v.shape[0]}")
         nominal = nominal_vector(geometry)
         for k, (name, kind) in enumerate(zip(PARAMETER_NAMES, PARAMETER_KINDS, strict=True)):
-            value, ref = v[k], nominal[k]
+            value, ref = float(v[k]), float(nominal[k])
             if not math.isfinite(value):
                 raise DesignError(f"{source} {name} = {value!r}: must be finite")
             if kind == "angle" and abs(value - ref) > MAX_ANGLE_DEVIATION:
@@ -106,7 +106,7 @@ class AsBuilt:
                     f"(0.1 L1) from its nominal {ref!r} m")
         for i in range(3):
             # the virtual elbows stay on their own side of the axis (see Design's own check)
-            base, plat = v[6 * i], v[6 * i + 2]
+            base, plat = float(v[6 * i]), float(v[6 * i + 2])
             lowest = base - plat + v[6 * i + 4] * min(math.cos(limits.theta_min + v[_ENC + i]),
                                                       math.cos(limits.theta_max + v[_ENC + i]))
             if base <= 0 or plat <= 0 or lowest <= 0:
