@@ -173,13 +173,14 @@ def _axis(source, key, value) -> tuple[float, float, int]:
     return lo, hi, count
 
 
-def draws(spec: ToleranceSpec, start: int, count: int) -> np.ndarray:
-    """Deviations (count, 27) of draws ``start .. start + count - 1`` (reproducible per chunk)."""
-    rng = np.random.default_rng([spec.seed, start])
+def draws(spec: ToleranceSpec) -> np.ndarray:
+    """The deviations (samples, 27) of the spec (m, rad), from one generator seeded by ``seed``,
+    so that the result does not depend on how the draws are chunked."""
+    rng = np.random.default_rng(spec.seed)
     half = spec.half_widths()
     if spec.distribution == "uniform":
-        return rng.uniform(-1.0, 1.0, (count, N_PARAMETERS)) * half
-    return rng.normal(0.0, 1.0, (count, N_PARAMETERS)) * half / 3.0
+        return rng.uniform(-1.0, 1.0, (spec.samples, N_PARAMETERS)) * half
+    return rng.normal(0.0, 1.0, (spec.samples, N_PARAMETERS)) * half / 3.0
 
 
 def monte_carlo_errors(joints, v0, deviations) -> np.ndarray:
@@ -192,8 +193,8 @@ def monte_carlo_errors(joints, v0, deviations) -> np.ndarray:
 
 
 def _chunk(task) -> dict[str, np.ndarray]:
-    spec, joints, v0, start, count = task
-    return {"errors": monte_carlo_errors(joints, v0, draws(spec, start, count))}
+    joints, v0, deviations = task
+    return {"errors": monte_carlo_errors(joints, v0, deviations)}
 
 
 def tolerance_map(design: Design, spec: ToleranceSpec, *, workdir=None, scheduler=None,
@@ -221,7 +222,8 @@ def tolerance_map(design: Design, spec: ToleranceSpec, *, workdir=None, schedule
         raise InvalidInputError("tolerance grid: no grid pose is reachable by the design")
     joints = q[ok]
     v0 = parameter_vector(design)
-    tasks = [(spec, joints, v0, s, min(spec.chunk_samples, spec.samples - s))
+    dev = draws(spec)
+    tasks = [(joints, v0, dev[s:s + spec.chunk_samples])
              for s in range(0, spec.samples, spec.chunk_samples)]
     if len(tasks) == 1:
         errors = _chunk(tasks[0])["errors"]
@@ -232,7 +234,6 @@ def tolerance_map(design: Design, spec: ToleranceSpec, *, workdir=None, schedule
                                        description="tolerance draws")
         errors = np.concatenate([c["errors"] for c in chunks], axis=1)
     jac = tip_jacobian(joints, v0)
-    dev = np.concatenate([draws(spec, t[3], t[4]) for t in tasks])
     linear = np.linalg.norm(np.einsum("mcp,sp->msc", jac, dev), axis=2)
     var = spec.half_widths() ** 2 * DISTRIBUTIONS[spec.distribution]
     per_param = np.einsum("mcp,p->mp", jac**2, var)  # E|e|² per parameter, per point
