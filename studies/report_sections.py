@@ -23,6 +23,7 @@ from hybrid5.kinematics.dynamics import Dynamics
 
 from .report_base import Numbers, ReportConfig, Section, fmt, shared_dynamics
 from .report_base import table as markdown_table
+from .report_calibration import section_calibration
 from .report_smoothness import section_smoothness
 from .synthesis.cycle_results import CycleOptimum
 from .synthesis.results import StudyOptimum
@@ -579,6 +580,7 @@ SECTIONS: dict[str, Callable[[ReportConfig], Section]] = {
     "smoothness": section_smoothness,
     "simplified": section_simplified,
     "workspace": section_workspace,
+    "calibration": section_calibration,
     "cyclemap": section_cyclemap,
     "mintime": section_mintime,
     "synthesis": section_synthesis,

@@ -176,7 +176,9 @@ def identifiability(joints, v, *, scales=None, rtol: float = RANK_RTOL,
                                 "(a pose where the delta does not assemble)")
     phys = jac.reshape(-1, N_PARAMETERS)
     scaled = phys * scales * 1e3  # mm per tolerance unit
-    _, sigma, vt = np.linalg.svd(scaled, full_matrices=True)
+    # the full V only when fewer rows than parameters (the thin SVD is much cheaper)
+    _, sigma, vt = np.linalg.svd(scaled, full_matrices=scaled.shape[0] < N_PARAMETERS)
+    sigma = np.concatenate([sigma, np.zeros(N_PARAMETERS - sigma.size)])
     rank = int(np.sum(sigma > rtol * sigma[0]))
     keep = _independent_columns(scaled, rank)
     drop = np.array([k for k in range(N_PARAMETERS) if k not in set(keep)], dtype=int)
