@@ -10,7 +10,8 @@ Sections, in order (:mod:`.report_sections`): the seed paper redone (:mod:`.pape
 standard-cycle time-optimal motion (:mod:`hybrid5.optim.topp`), the price of smoothness (the
 jerk-limited cycle against the jerk limit, :mod:`.smoothness`, in :mod:`.report_smoothness`),
 the simplified dynamics' error
-(:mod:`.simplified_dynamics`), the workspace map, the cycle-time map, a free-path minimum-time
+(:mod:`.simplified_dynamics`), the workspace map, calibration and tolerances (in
+:mod:`.report_calibration`), the cycle-time map, a free-path minimum-time
 motion and a small synthesis. A solve that fails raises
 :class:`~hybrid5.optim.status.SolverError`; nothing of a failed solve is reported.
 
