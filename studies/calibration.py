@@ -145,6 +145,11 @@ def run_calibration(design: Design, joints, measured, *, noise: float = DEFAULT_
     cal = calibrate(design, joints, measured, noise=noise, structural_rank=rank)
     q, tip = np.asarray(joints, dtype=float), np.asarray(measured, dtype=float)
     good = np.flatnonzero(~cal.outliers)
+    train = good.size - -(-good.size // folds)
+    if train < rank:
+        raise InvalidInputError(
+            f"{folds}-fold cross-validation of {good.size} good poses fits on {train} poses, fewer "
+            f"than the {rank} identifiable parameters: use fewer folds or measure more poses")
     assign = np.random.default_rng(seed).permutation(good.size) % folds
     held = np.full(tip.shape, np.nan)
     for k in range(folds):

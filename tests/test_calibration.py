@@ -140,8 +140,9 @@ def test_calibration_on_more_random_robots(design, robot, seed):
 def test_gross_outlier_is_flagged_and_does_not_spoil_the_fit(design, robot):
     truth, joints, measured = _measure(design, 301)
     measured[7] += [0.004, -0.003, 0.002]
+    measured[30] += [0.0, 0.0, 2e-4]  # a 0.2 mm slip: 20 noise standard deviations
     fit = calibrate(design, joints, measured, noise=NOISE)
-    assert np.flatnonzero(fit.outliers).tolist() == [7]
+    assert np.flatnonzero(fit.outliers).tolist() == [7, 30]
     rms, worst = _held_out(truth, fit.design, candidate_joints(robot, 200, np.random.default_rng(9)))
     assert rms <= 0.03e-3
     assert worst <= 0.1e-3
@@ -181,6 +182,21 @@ def test_bad_measurement_files_exit_2(design, tmp_path, case, message):
     assert done.exit_code == 2, done.output
     assert re.search(message, done.output), done.output
     assert not out.exists()
+
+
+def test_too_many_folds_for_the_poses_is_refused(design, tmp_path):
+    _, joints, measured = _measure(design, 402, n=25)
+    path = tmp_path / "m.csv"
+    path.write_text(measurement_csv(joints, measured))
+    done = CliRunner().invoke(app, ["calibrate", "--in", str(path), "--out", str(tmp_path / "o.toml")])
+    assert done.exit_code == 2
+    assert "5-fold cross-validation of 25 good poses fits on 20 poses" in done.output
+    done = CliRunner().invoke(app, ["calibrate", "--in", str(path), "--out", str(tmp_path / "o.toml"),
+                                    "--folds", "2"])
+    assert done.exit_code == 2  # 12 poses per fit
+    done = CliRunner().invoke(app, ["calibrate", "--in", str(path), "--out", str(tmp_path / "o.toml"),
+                                    "--folds", "1"])
+    assert "folds = 1" in done.output
 
 
 def test_output_folder_is_checked_before_work(tmp_path):

@@ -5,7 +5,8 @@ identifiable parameters only (:class:`.model.Identifiability`; the others stay n
 ``S`` the parameter scales and :math:`\sigma` the tracker noise. The fit is scipy's
 ``least_squares`` (trust-region reflective) with a robust loss (``soft_l1``, scale 3σ) and the
 CasADi Jacobian; poses whose residual norm then exceeds ``outlier_sigma`` robust standard
-deviations are flagged as outliers and the fit is repeated without them with the plain squared
+deviations of a coordinate (estimated from the median residual norm, a chi(3) variable) are
+flagged as outliers and the fit is repeated without them with the plain squared
 loss, which gives the standard errors :math:`\operatorname{diag}(\hat\sigma^2 (J^TJ)^{-1})^{1/2}`
 with :math:`\hat\sigma^2 = \lVert r\rVert^2/(3N - p)` (Gauss-Markov).
 """
@@ -17,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.optimize
+import scipy.stats
 
 from hybrid5.kinematics import Design, InvalidInputError, Robot
 from hybrid5.kinematics.as_built import PARAMETER_NAMES, AsBuilt
@@ -29,8 +31,10 @@ from .model import tips as model_tips
 
 #: Tracker noise assumed when none is given (m, one standard deviation per coordinate).
 DEFAULT_NOISE = 1e-5
-#: A pose is an outlier when its residual norm exceeds this many robust standard deviations.
+#: A pose is an outlier when its residual norm exceeds this many robust standard deviations of
+#: one coordinate (a chi(3) variable exceeds 6 with probability 2e-7).
 OUTLIER_SIGMA = 6.0
+CHI3_MEDIAN = math.sqrt(scipy.stats.chi2.ppf(0.5, 3))
 
 
 @dataclass
@@ -161,10 +165,11 @@ def calibrate(design: Design, joints, measured, *, noise: float = DEFAULT_NOISE,
     everything = np.ones(q.shape[0], dtype=bool)
     robust = scipy.optimize.least_squares(fun, np.zeros(free.size), jac=jac, loss=loss, f_scale=3.0,
                                           args=(everything,), x_scale=1.0)
-    norms = np.linalg.norm(robust.fun.reshape(-1, 3), axis=1)
-    spread = 1.4826 * np.median(norms) / math.sqrt(2.0 - 0.5)  # ~sigma of one coordinate (chi, 3 dof)
-    spread = max(spread, 1.0)  # never below the stated tracker noise
-    outliers = norms > outlier_sigma * spread * math.sqrt(3.0)
+    norms = np.linalg.norm(robust.fun.reshape(-1, 3), axis=1)  # in units of the noise
+    # robust sigma of one coordinate: the norm of three N(0, s²) is s times a chi(3) variable,
+    # whose median is sqrt(chi2.ppf(0.5, 3)); never below the stated tracker noise
+    spread = max(float(np.median(norms)) / CHI3_MEDIAN, 1.0)
+    outliers = norms > outlier_sigma * spread
     inliers = ~outliers
     if inliers.sum() < need:
         raise InvalidInputError(f"{int(outliers.sum())} of {q.shape[0]} poses are outliers; "
