@@ -47,12 +47,14 @@ def main() -> None:
     args = parser.parse_args()
     design = Design.load("wu2017")
     print(f"held-out tool-tip RMS error after calibration, mean of {args.robots} robots (um)")
-    print(f"{'N':>4} {'chosen':>10} {'random':>10} {'random/chosen':>14} {'chosen better':>14}")
+    print(f"{'N':>4} {'chosen':>10} {'random':>10} {'random/chosen':>14} {'chosen better':>14} "
+          f"{'predicted chosen':>17} {'predicted random':>17}")
     for n in args.n:
         c = compare_pose_selection(design, n, robots=args.robots, seed=n)
         wins = int(np.sum(c.chosen_rms < c.random_rms))
         print(f"{n:>4} {1e6 * c.chosen_rms.mean():>10.2f} {1e6 * c.random_rms.mean():>10.2f} "
-              f"{c.random_rms.mean() / c.chosen_rms.mean():>14.2f} {wins:>9} of {args.robots}")
+              f"{c.random_rms.mean() / c.chosen_rms.mean():>14.2f} {wins:>9} of {args.robots} "
+              f"{1e6 * c.predicted_chosen:>17.2f} {1e6 * c.predicted_random:>17.2f}")
     joints = candidate_joints(Robot(design), 1000, np.random.default_rng(0))
     v = parameter_vector(design)
     ours = best_time(lambda: tip_jacobian(joints, v))

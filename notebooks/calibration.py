@@ -82,15 +82,17 @@ save_figure(ax.figure, FIGURES / "calibration_residuals.png")
 
 # %% [markdown]
 # ## Chosen against random poses at equal N
-# Greedy D-optimal poses from 600 candidates against 40 random ones, each calibrated robot
+# 40 greedy D-optimal poses from 600 candidates against 40 random ones, each calibrated robot
 # measured on the same 200 held-out poses.
 
 # %%
-compare = cal.compare_pose_selection(design, 40, robots=1 if QUICK else 5, seed=3)
+compare = cal.compare_pose_selection(design, 40, robots=1 if QUICK else 5,
+                                     candidates=300 if QUICK else 600, seed=3)
 print(f"held-out RMS, chosen: {np.round(compare.chosen_rms * 1e6, 2)} um (mean "
       f"{compare.chosen_rms.mean() * 1e6:.2f}); random: {np.round(compare.random_rms * 1e6, 2)} um "
       f"(mean {compare.random_rms.mean() * 1e6:.2f}); O1 {compare.chosen_o1:.3f} vs "
-      f"{compare.random_o1:.3f}")
+      f"{compare.random_o1:.3f}; first-order prediction {compare.predicted_chosen * 1e6:.2f} vs "
+      f"{compare.predicted_random * 1e6:.2f} um")
 
 # %% [markdown]
 # ## Tolerance analysis

@@ -27,6 +27,7 @@ from hybrid5.optim.calibration import (
     identifiability,
     parameter_scales,
     parameter_vector,
+    predicted_error,
     select_poses,
     tip_jacobian,
     tips,
@@ -170,7 +171,10 @@ class PoseSelectionComparison:
         Held-out tool-tip RMS error (m) after calibrating on chosen / random poses, measured on
         the same held-out poses of each robot.
     chosen_o1, random_o1 : float
-        Observability index O1 of the two pose sets (first robot).
+        Observability index O1 of the two pose sets.
+    predicted_chosen, predicted_random : float
+        First-order predicted held-out RMS error (m) for the tracker noise
+        (:func:`hybrid5.optim.calibration.predicted_error`).
     """
 
     n_poses: int
@@ -178,6 +182,8 @@ class PoseSelectionComparison:
     random_rms: np.ndarray
     chosen_o1: float
     random_o1: float
+    predicted_chosen: float
+    predicted_random: float
 
 
 def compare_pose_selection(design: Design, n_poses: int, *, robots: int = 3, candidates: int = 600,
@@ -192,9 +198,11 @@ def compare_pose_selection(design: Design, n_poses: int, *, robots: int = 3, can
     ident = identifiability(pool, v0)
     free = ident.free_index
     jac = tip_jacobian(pool, v0)[:, :, free] * parameter_scales()[free]
-    chosen = pool[select_poses(jac, n_poses, noise=noise)]
-    random = pool[rng.choice(candidates, n_poses, replace=False)]
+    chosen_index = select_poses(jac, n_poses, noise=noise)
+    random_index = rng.choice(candidates, n_poses, replace=False)
+    chosen, random = pool[chosen_index], pool[random_index]
     test = candidate_joints(robot, test_poses, rng)
+    test_jac = tip_jacobian(test, v0)[:, :, free] * parameter_scales()[free]
     rank = structural_rank(design)
     errors = {"chosen": [], "random": []}
     for _ in range(robots):
@@ -207,7 +215,9 @@ def compare_pose_selection(design: Design, n_poses: int, *, robots: int = 3, can
             errors[key].append(float(np.sqrt(np.mean(np.sum(miss**2, axis=1)))))
     return PoseSelectionComparison(
         n_poses=n_poses, chosen_rms=np.array(errors["chosen"]), random_rms=np.array(errors["random"]),
-        chosen_o1=identifiability(chosen, v0).o1, random_o1=identifiability(random, v0).o1)
+        chosen_o1=identifiability(chosen, v0).o1, random_o1=identifiability(random, v0).o1,
+        predicted_chosen=predicted_error(jac[chosen_index], test_jac, noise),
+        predicted_random=predicted_error(jac[random_index], test_jac, noise))
 
 
 def plot_errors(study: CalibrationStudy, ax=None):
