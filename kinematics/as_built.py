@@ -186,6 +186,11 @@ def swing_rotation(alpha_cmd, v):
     return alpha_cmd + v[_ENC + 3]
 
 
+def wrist_offsets(v):
+    """The wrist's encoder offsets ``(δ_α, δ_β)`` (rad): pose angle = commanded + offset."""
+    return v[_ENC + 3], v[_ENC + 4]
+
+
 def platform_from_tip(tip, alpha, v):
     """Platform centre ``O3 = P - g - l a(α)`` (m) for the true swing ``α``; ``g = G - O3``."""
     g = tuple(v[_SWING + k] for k in range(3))

@@ -241,13 +241,12 @@ class Robot:
         """Wrist angles shifted by ``sign`` times the encoder offsets: pose = joints + offsets."""
         if self._built is None:
             return alpha, beta
-        return alpha + sign * self._built[21], beta + sign * self._built[22]
+        d_alpha, d_beta = as_built.wrist_offsets(self._built)
+        return alpha + sign * d_alpha, beta + sign * d_beta
 
     def _margins(self, p, thetas, ratios, alpha):
-        if self._built is not None:
-            return reachability_margins(p, thetas, ratios, alpha, self.design.limits, self._L2,
-                                        leans=as_built.leans(p, self._built))
-        return reachability_margins(p, thetas, ratios, alpha, self.design.limits, self._L2)
+        leans = None if self._built is None else as_built.leans(p, self._built)
+        return reachability_margins(p, thetas, ratios, alpha, self.design.limits, self._L2, leans=leans)
 
     def _excess(self, reason: int, margin: np.ndarray) -> np.ndarray:
         """How far a failing condition fails, in its unit (rad for angles), from its margin."""
