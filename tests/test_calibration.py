@@ -199,6 +199,17 @@ def test_too_many_folds_for_the_poses_is_refused(design, tmp_path):
     assert "folds = 1" in done.output
 
 
+def test_poses_that_cannot_identify_the_model_are_refused(design, robot):
+    # 30 poses, all with the drive arms at one posture: the swing alone varies
+    _, joints, measured = _measure(design, 403, n=30)
+    joints[:, :3] = joints[0, :3]
+    measured = tips(joints, parameter_vector(design))
+    with pytest.raises(InvalidInputError, match=r"identify only \d+ of 21 parameter combinations"):
+        calibrate(design, joints, measured, structural_rank=21)
+    with pytest.raises(InvalidInputError, match="loss = 'l3'"):
+        calibrate(design, joints, measured, loss="l3")
+
+
 def test_output_folder_is_checked_before_work(tmp_path):
     done = CliRunner().invoke(app, ["calibrate", "--in", str(tmp_path / "none.csv"), "--out",
                                     str(tmp_path / "no" / "out.toml")])

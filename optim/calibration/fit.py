@@ -35,6 +35,8 @@ DEFAULT_NOISE = 1e-5
 #: one coordinate (a chi(3) variable exceeds 6 with probability 2e-7).
 OUTLIER_SIGMA = 6.0
 CHI3_MEDIAN = math.sqrt(scipy.stats.chi2.ppf(0.5, 3))
+#: The robust losses of scipy's least_squares.
+LOSSES = ("soft_l1", "huber", "cauchy", "arctan", "linear")
 
 
 @dataclass
@@ -126,7 +128,7 @@ def calibrate(design: Design, joints, measured, *, noise: float = DEFAULT_NOISE,
         Outlier threshold in robust standard deviations of the per-pose residual norm.
     structural_rank : int, optional
         Rank the poses must reach (the model's rank over the workspace); a smaller rank at the
-        given poses is an error naming the parameters they cannot identify.
+        given poses is an error listing the parameters they leave unidentified.
 
     Raises
     ------
@@ -138,6 +140,10 @@ def calibrate(design: Design, joints, measured, *, noise: float = DEFAULT_NOISE,
     """
     if not (math.isfinite(noise) and noise > 0):
         raise InvalidInputError(f"noise = {noise!r} m: must be finite and > 0")
+    if loss not in LOSSES:
+        raise InvalidInputError(f"loss = {loss!r}: expected one of {list(LOSSES)}")
+    if not (math.isfinite(outlier_sigma) and outlier_sigma > 0):
+        raise InvalidInputError(f"outlier_sigma = {outlier_sigma!r}: must be finite and > 0")
     q, tip = check_measurements(design, joints, measured)
     v0 = parameter_vector(design)
     ident = identifiability(q, v0)
@@ -147,7 +153,8 @@ def calibrate(design: Design, joints, measured, *, noise: float = DEFAULT_NOISE,
                                 f"are needed, better three times as many")
     if ident.rank < need:
         raise InvalidInputError(f"the {q.shape[0]} poses identify only {ident.rank} of {need} "
-                                f"parameter combinations: measure more varied poses")
+                                f"parameter combinations (not identified: "
+                                f"{', '.join(ident.unidentifiable)}): measure more varied poses")
     free = ident.free_index
     scale = parameter_scales()[free]
 
