@@ -210,6 +210,16 @@ def test_poses_that_cannot_identify_the_model_are_refused(design, robot):
         calibrate(design, joints, measured, loss="l3")
 
 
+def test_measurements_that_do_not_fit_the_model_are_refused(design):
+    _, joints, measured = _measure(design, 404, n=40)
+    with pytest.raises(InvalidInputError, match=r"m \(median\) from the nominal model's"):
+        calibrate(design, joints, measured * 1e3)  # in mm
+    noisy = measured + np.random.default_rng(1).normal(0.0, 1e-4, measured.shape)
+    with pytest.raises(InvalidInputError, match="times the stated tracker noise"):
+        calibrate(design, joints, noisy, noise=NOISE)
+    assert calibrate(design, joints, noisy, noise=1e-4).sigma == pytest.approx(1e-4, rel=0.3)
+
+
 def test_output_folder_is_checked_before_work(tmp_path):
     done = CliRunner().invoke(app, ["calibrate", "--in", str(tmp_path / "none.csv"), "--out",
                                     str(tmp_path / "no" / "out.toml")])

@@ -35,6 +35,12 @@ DEFAULT_NOISE = 1e-5
 #: one coordinate (a chi(3) variable exceeds 6 with probability 2e-7).
 OUTLIER_SIGMA = 6.0
 CHI3_MEDIAN = math.sqrt(scipy.stats.chi2.ppf(0.5, 3))
+#: Largest median distance (m) between the measured and the nominal model's tool tips: beyond
+#: it the file is in another unit or frame, not a robot built to tolerances.
+MAX_NOMINAL_ERROR = 0.02
+#: Largest accepted ratio of the fitted noise to the stated one: beyond it the measurements do
+#: not fit the model (another frame, unmodelled errors, or a stated noise far too small).
+MAX_NOISE_RATIO = 5.0
 #: The robust losses of scipy's least_squares.
 LOSSES = ("soft_l1", "huber", "cauchy", "arctan", "linear")
 
@@ -155,6 +161,13 @@ def calibrate(design: Design, joints, measured, *, noise: float = DEFAULT_NOISE,
         raise InvalidInputError(f"the {q.shape[0]} poses identify only {ident.rank} of {need} "
                                 f"parameter combinations (not identified: "
                                 f"{', '.join(ident.unidentifiable)}): measure more varied poses")
+    before = tip - model_tips(q, v0)
+    median = float(np.median(np.linalg.norm(before, axis=1)))
+    if median > MAX_NOMINAL_ERROR:
+        raise InvalidInputError(
+            f"measured tool tips are {median:.6g} m (median) from the nominal model's, more than "
+            f"{MAX_NOMINAL_ERROR} m: are they in m, in the robot's base frame, in the column order "
+            f"x, y, z?")
     free = ident.free_index
     scale = parameter_scales()[free]
 
@@ -189,6 +202,12 @@ def calibrate(design: Design, joints, measured, *, noise: float = DEFAULT_NOISE,
     dof = 3 * int(inliers.sum()) - free.size
     sigma2 = float(final.fun @ final.fun) / dof if dof > 0 else math.nan
     cov = sigma2 * np.linalg.inv(final.jac.T @ final.jac)
+    if not sigma2 <= MAX_NOISE_RATIO**2:
+        raise InvalidInputError(
+            f"after calibration the residuals are {noise * math.sqrt(sigma2):.3g} m per "
+            f"coordinate, more than {MAX_NOISE_RATIO:g} times the stated tracker noise {noise:g} m: "
+            f"the measurements do not fit the model (frame, unmodelled errors) or the noise is "
+            f"understated (--noise)")
     v = vector(final.x)
     calibrated = design.with_as_built(AsBuilt.from_vector(v, design.geometry, design.limits))
     stats = SolveStats(solver="scipy least_squares (trf)", iterations=robust.nfev + final.nfev,
@@ -197,5 +216,5 @@ def calibrate(design: Design, joints, measured, *, noise: float = DEFAULT_NOISE,
         status=Status.OPTIMAL, message=final.message, stats=stats, design=calibrated, identifiability=ident,
         names=tuple(PARAMETER_NAMES[k] for k in free), nominal=v0[free], estimate=v[free],
         std_error=scale * np.sqrt(np.diag(cov)),
-        residual_before=tip - model_tips(q, v0), residual_after=tip - model_tips(q, v),
+        residual_before=before, residual_after=tip - model_tips(q, v),
         outliers=outliers, sigma=noise * math.sqrt(sigma2))
