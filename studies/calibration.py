@@ -161,6 +161,70 @@ def run_calibration(design: Design, joints, measured, *, noise: float = DEFAULT_
 
 
 @dataclass(frozen=True)
+class MeasurementPlan:
+    """Poses to measure, chosen from random candidates.
+
+    Attributes
+    ----------
+    joints : (N, 5) array
+        Commanded joints (rad), in the order chosen.
+    criterion : str
+        ``"D"`` or ``"E"``.
+    o1, o3 : float
+        Observability indices of the chosen set (:class:`~hybrid5.optim.calibration.Identifiability`).
+    predicted_rms : float
+        First-order predicted held-out tool-tip RMS error (m) after calibrating on them, for the
+        stated tracker noise, over other random poses.
+    random_predicted_rms : float
+        The same for as many random candidates, for comparison.
+    """
+
+    joints: np.ndarray
+    criterion: str
+    o1: float
+    o3: float
+    predicted_rms: float
+    random_predicted_rms: float
+
+    def csv(self) -> str:
+        """The plan as a CSV of joints with ``#`` metadata lines (the measurements file, without
+        the measured ``x, y, z`` yet)."""
+        header = ",".join(f"{n}_rad" for n in MEASUREMENT_COLUMNS[:5])
+        lines = [f"# hybrid5 calibration poses: {self.joints.shape[0]} poses, {self.criterion}-optimal",
+                 f"# O1 = {self.o1:.6g}, O3 = {self.o3:.6g}; predicted held-out RMS "
+                 f"{self.predicted_rms:.6g} m ({self.random_predicted_rms:.6g} m for random poses)",
+                 header, *(",".join(repr(float(v)) for v in row) for row in self.joints)]
+        return "\n".join(lines) + "\n"
+
+
+def plan_measurements(design: Design, n_poses: int, *, criterion: str = "D",
+                      noise: float = DEFAULT_NOISE, candidates: int = 1000,
+                      seed: int = 0) -> MeasurementPlan:
+    """``n_poses`` poses chosen greedily (:func:`hybrid5.optim.calibration.select_poses`) from
+    ``candidates`` random reachable ones, with their indices and predicted held-out error."""
+    rank = structural_rank(design)
+    if isinstance(n_poses, bool) or not isinstance(n_poses, int) or n_poses < rank:
+        raise InvalidInputError(f"n_poses = {n_poses!r}: at least the {rank} identifiable "
+                                f"parameters are needed")
+    if isinstance(candidates, bool) or not isinstance(candidates, int) or candidates < n_poses:
+        raise InvalidInputError(f"candidates = {candidates!r}: must be an integer >= n_poses")
+    rng = np.random.default_rng(seed)
+    robot = Robot(design)
+    v0 = parameter_vector(design)
+    pool = candidate_joints(robot, candidates, rng)
+    free = identifiability(pool, v0).free_index
+    jac = tip_jacobian(pool, v0)[:, :, free] * parameter_scales()[free]
+    chosen = select_poses(jac, n_poses, criterion=criterion, noise=noise)
+    random = rng.choice(candidates, n_poses, replace=False)
+    test = candidate_joints(robot, 300, rng)
+    test_jac = tip_jacobian(test, v0)[:, :, free] * parameter_scales()[free]
+    ident = identifiability(pool[chosen], v0)
+    return MeasurementPlan(joints=pool[chosen], criterion=criterion, o1=ident.o1, o3=ident.o3,
+                           predicted_rms=predicted_error(jac[chosen], test_jac, noise),
+                           random_predicted_rms=predicted_error(jac[random], test_jac, noise))
+
+
+@dataclass(frozen=True)
 class PoseSelectionComparison:
     """Chosen against random poses at equal N, over several simulated robots.
 
@@ -259,7 +323,7 @@ def plot_residual_histograms(study: CalibrationStudy, ax=None):
     return ax
 
 
-__all__ = ["MEASUREMENT_COLUMNS", "CalibrationStudy", "PoseSelectionComparison",
-           "compare_pose_selection", "measurement_csv", "plot_errors", "plot_residual_histograms",
-           "run_calibration", "simulate_as_built", "simulate_measurements",
-           "structural_rank"]
+__all__ = ["MEASUREMENT_COLUMNS", "CalibrationStudy", "MeasurementPlan", "PoseSelectionComparison",
+           "compare_pose_selection", "measurement_csv", "plan_measurements", "plot_errors",
+           "plot_residual_histograms", "run_calibration", "simulate_as_built",
+           "simulate_measurements", "structural_rank"]

@@ -220,6 +220,24 @@ def test_measurements_that_do_not_fit_the_model_are_refused(design):
     assert calibrate(design, joints, noisy, noise=1e-4).sigma == pytest.approx(1e-4, rel=0.3)
 
 
+def test_planned_poses_feed_the_calibration(design, tmp_path):
+    out = tmp_path / "poses.csv"
+    done = CliRunner().invoke(app, ["calibration-poses", "--n", "30", "--candidates", "300",
+                                    "--out", str(out)])
+    assert done.exit_code == 0, done.output
+    planned = np.loadtxt(out, delimiter=",", comments="#", skiprows=3)
+    assert planned.shape == (30, 5)
+    assert Robot(design).joint_reachability(planned).reachable.all()
+    rng = np.random.default_rng(7)
+    truth = simulate_as_built(design, rng)
+    fit = calibrate(design, planned, simulate_measurements(truth, planned, NOISE, rng))
+    test = candidate_joints(Robot(design), 200, rng)
+    assert _held_out(truth, fit.design, test)[0] <= 0.03e-3
+    bad = CliRunner().invoke(app, ["calibration-poses", "--n", "10", "--out", str(out)])
+    assert bad.exit_code == 2
+    assert "at least the 21 identifiable parameters" in bad.output
+
+
 def test_output_folder_is_checked_before_work(tmp_path):
     done = CliRunner().invoke(app, ["calibrate", "--in", str(tmp_path / "none.csv"), "--out",
                                     str(tmp_path / "no" / "out.toml")])

@@ -91,6 +91,37 @@ def calibrate(
         typer.echo(text, nl=False)
 
 
+@app.command("calibration-poses", help=help_text(
+    """Choose the poses to measure for a calibration.
+
+    N poses chosen greedily (D-optimal: the largest determinant of the information matrix; or
+    E-optimal: its largest smallest eigenvalue) from random reachable candidates. Writes them as
+    a CSV of commanded joints (theta1_rad .. beta_rad, with '#' metadata lines) to --out, the
+    measurements file of 'hybrid5 calibrate' once x, y, z are added, and prints the
+    observability indices and the predicted held-out error against random poses."""))
+def calibration_poses(
+    n: Annotated[int, typer.Option("--n", help="Poses to choose.")] = 60,
+    out: Annotated[Path, typer.Option("--out", metavar="FILE", help="Output CSV.")
+                   ] = Path("poses.csv"),
+    design: DesignOption = "wu2017",
+    criterion: Annotated[str, typer.Option(help="D or E.")] = "D",
+    noise: Annotated[float, typer.Option(help="Tracker noise, one sigma per coordinate (m).")
+                     ] = DEFAULT_NOISE,
+    candidates: Annotated[int, typer.Option(help="Random candidate poses.")] = 1000,
+    seed: Annotated[int, typer.Option(help="Seed of the candidates.")] = 0,
+) -> None:
+    with exit_on_error("calibration-poses"):
+        _output(out, "--out")
+        if not (noise > 0 and noise < 1):
+            raise CliError(f"--noise = {noise!r}: must be in (0, 1) m")
+        plan = cal.plan_measurements(load_robot(design).design, n, criterion=criterion,
+                                     noise=noise, candidates=candidates, seed=seed)
+        write_atomic(out, plan.csv())
+        typer.echo(f"{n} {criterion}-optimal poses written to {out}: O1 = {plan.o1:.4g}, "
+                   f"O3 = {plan.o3:.4g}; predicted held-out RMS {plan.predicted_rms * 1e6:.3g} um "
+                   f"({plan.random_predicted_rms * 1e6:.3g} um for {n} random poses)")
+
+
 @app.command(help=help_text(
     """Propagate manufacturing tolerances to the tool-tip error over the workspace.
 
