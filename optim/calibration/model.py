@@ -176,15 +176,17 @@ def identifiability(joints, v, *, scales=None, rtol: float = RANK_RTOL,
                                 "(a pose where the delta does not assemble)")
     phys = jac.reshape(-1, N_PARAMETERS)
     scaled = phys * scales * 1e3  # mm per tolerance unit
-    # the full V only when fewer rows than parameters (the thin SVD is much cheaper)
-    _, sigma, vt = np.linalg.svd(scaled, full_matrices=scaled.shape[0] < N_PARAMETERS)
+    # A = QR has A's singular values and right vectors in R (27 x 27): SVD of R, not of A
+    square = np.linalg.qr(scaled, mode="r") if scaled.shape[0] >= N_PARAMETERS else scaled
+    _, sigma, vt = np.linalg.svd(square, full_matrices=True)
     sigma = np.concatenate([sigma, np.zeros(N_PARAMETERS - sigma.size)])
     rank = int(np.sum(sigma > rtol * sigma[0]))
     keep = _independent_columns(scaled, rank)
     drop = np.array([k for k in range(N_PARAMETERS) if k not in set(keep)], dtype=int)
     combinations = {}
-    for k in drop:
-        coef = np.linalg.lstsq(phys[:, keep], phys[:, k], rcond=None)[0]
+    coefs = np.linalg.lstsq(phys[:, keep], phys[:, drop], rcond=None)[0].reshape(len(keep), -1)
+    for col, k in enumerate(drop):
+        coef = coefs[:, col]
         big = np.abs(coef * scales[keep] / scales[k]) > 1e-3
         combinations[PARAMETER_NAMES[k]] = {PARAMETER_NAMES[j]: float(c)
                                             for j, c, b in zip(keep, coef, big, strict=True) if b}

@@ -1,5 +1,6 @@
-"""``hybrid5 calibrate`` and ``hybrid5 tolerance``: kinematic calibration from tool-tip
-measurements, and the propagation of manufacturing tolerances to the tool tip.
+"""``hybrid5 calibrate``, ``hybrid5 calibration-poses`` and ``hybrid5 tolerance``: kinematic
+calibration from tool-tip measurements, the poses to measure, and the propagation of
+manufacturing tolerances to the tool tip.
 
 ``calibrate`` reads ``measurements.csv`` (commanded joints and measured tool tips, SI), fits the
 identifiable as-built parameters (:func:`hybrid5.studies.calibration.run_calibration`), prints the
