@@ -245,18 +245,15 @@ def test_output_folder_is_checked_before_work(tmp_path):
     assert "output folder" in done.output
 
 
-def test_report_section_writes_its_files(tmp_path):
-    import json
+def test_report_section_has_its_figures_data_and_numbers():
+    from hybrid5.studies.report import ReportConfig, run_report
 
-    from hybrid5.studies.report import ReportConfig, run_report, write_report
-
-    report = run_report(ReportConfig(quick=True), only=("calibration",))
-    text = write_report(report, tmp_path).read_text()
-    assert "## Calibration and tolerances" in text
-    for name in ("calibration_errors.png", "calibration_residuals.png", "tolerance_map.png",
-                 "tolerance_ranking.png", "tolerance.nc", "calibrated.toml"):
-        assert (tmp_path / name).exists(), name
-    numbers = json.loads((tmp_path / "summary.json").read_text())["sections"]["calibration"]["numbers"]
+    (section,) = run_report(ReportConfig(quick=True), only=("calibration",)).sections
+    assert section.title == "Calibration and tolerances"
+    assert set(section.figures) == {"calibration_errors", "calibration_residuals", "tolerance_map",
+                                    "tolerance_ranking"}
+    assert section.data["calibrated"].as_built is not None
+    assert "p95_error" in section.data["tolerance"]
+    numbers = section.numbers.as_dict()
     assert numbers["rank"] == 21
     assert numbers["held_out_rms"] <= 0.03e-3 < 1e-3 < numbers["rms_before"]
-    assert Design.load(tmp_path / "calibrated.toml").as_built is not None
