@@ -87,6 +87,25 @@ def test_round_trips_on_the_built_robot(built, joints):
                                atol=1e-15)
 
 
+@pytest.mark.parametrize("seed", [11, 12, 13])
+def test_round_trips_on_more_robots(design, robot, seed):
+    built = simulate_as_built(design, np.random.default_rng(seed), length_tolerance=3e-3,
+                              angle_tolerance=math.radians(1.0))
+    other = Robot(built)
+    q = candidate_joints(robot, 200, np.random.default_rng(seed))
+    poses = other.fk(q)
+    ok = np.isfinite(poses[:, 0])
+    assert ok.mean() > 0.9
+    np.testing.assert_allclose(other.ik(poses[ok]), q[ok], rtol=0, atol=1e-10)
+    # the other branch: its drive angles leave the drive range, the assembly still closes
+    platform = np.column_stack(ab.platform_from_tip(tuple(poses[ok, :3].T), poses[ok, 3],
+                                                    built.as_built.vector))
+    inner = other.ik_platform(platform, branch="elbow_in")
+    assert np.isfinite(inner).all()
+    assert (np.abs(inner - q[ok, :3]) > 1e-3).all()
+    np.testing.assert_allclose(other.fk_platform(q[ok, :3]), platform, rtol=0, atol=1e-12)
+
+
 def _points(built: Design, q):
     """Hinges, elbows and platform joints from the table's values (rotations, not the kernels)."""
     t = built.as_built.to_dict()

@@ -63,7 +63,7 @@ def _output(path: Path, option: str) -> Path:
     x_m; '#' lines are metadata). Robust least squares of the identifiable parameters only, the
     others kept nominal; prints residuals before and after, estimates with standard errors,
     flagged outliers and a k-fold cross-validation. Writes the calibrated design (TOML with an
-    [as_built] table) to --out. Exit 2 on bad input: missing columns, NaN, a pose the nominal
+    as_built table) to --out. Exit 2 on bad input: missing columns, NaN, a pose the nominal
     robot cannot reach, fewer poses than identifiable parameters."""))
 def calibrate(
     measurements: Annotated[Path, typer.Option("--in", metavar="FILE", help="measurements.csv")],
@@ -126,11 +126,12 @@ def calibration_poses(
 @app.command(help=help_text(
     """Propagate manufacturing tolerances to the tool-tip error over the workspace.
 
-    --spec FILE: TOML with [tolerances] (half-widths per [as_built] key, m or rad), distribution
-    (uniform or normal, tolerance = 3 sigma), samples, seed, chunk_samples and [grid] (x, y, z as
-    [min, max, count] in m; alpha, beta in rad). Monte Carlo (exact) and first-order (Jacobian)
-    95th-percentile and RMS error per grid pose, the ranking of the tolerances, and the accuracy
-    the design can claim; more draws than chunk_samples run in chunks on Dask."""))
+    --spec FILE: TOML with a tolerances table (half-widths per as_built key, m or rad),
+    distribution (uniform or normal, tolerance = 3 sigma), samples, seed, chunk_samples and a grid
+    table (x, y, z as min, max, count in m; alpha, beta in rad). Monte Carlo (exact) and
+    first-order (Jacobian) 95th-percentile and RMS error per grid pose, the ranking of the
+    tolerances, and the accuracy the design can claim; more draws than chunk_samples run in
+    chunks on Dask."""))
 def tolerance(
     spec: Annotated[Path, typer.Option("--spec", metavar="FILE", help="tolerances.toml")],
     out: Annotated[Path, typer.Option("--out", metavar="FILE", help="Output netCDF file.")
