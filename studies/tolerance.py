@@ -193,8 +193,10 @@ def monte_carlo_errors(joints, v0, deviations) -> np.ndarray:
 
 
 def _chunk(task) -> dict[str, np.ndarray]:
-    joints, v0, deviations = task
-    return {"errors": monte_carlo_errors(joints, v0, deviations)}
+    """Exact and first-order (``|J δ|``) error norms (M, S) of one chunk of draws."""
+    joints, v0, jac, deviations = task
+    return {"errors": monte_carlo_errors(joints, v0, deviations),
+            "linear": np.linalg.norm(np.einsum("mcp,sp->msc", jac, deviations), axis=2)}
 
 
 def tolerance_map(design: Design, spec: ToleranceSpec, *, workdir=None, scheduler=None,
@@ -223,18 +225,17 @@ def tolerance_map(design: Design, spec: ToleranceSpec, *, workdir=None, schedule
     joints = q[ok]
     v0 = parameter_vector(design)
     dev = draws(spec)
-    tasks = [(joints, v0, dev[s:s + spec.chunk_samples])
+    jac = tip_jacobian(joints, v0)
+    tasks = [(joints, v0, jac, dev[s:s + spec.chunk_samples])
              for s in range(0, spec.samples, spec.chunk_samples)]
     if len(tasks) == 1:
-        errors = _chunk(tasks[0])["errors"]
+        chunks = [_chunk(tasks[0])]
     else:
         stamp = sweep.fingerprint("tolerance", design.digest, repr(asdict(spec)))
         _, chunks = sweep.run_and_load(_chunk, tasks, workdir, stamp=stamp, scheduler=scheduler,
                                        n_workers=n_workers, processes=processes, progress=progress,
                                        description="tolerance draws")
-        errors = np.concatenate([c["errors"] for c in chunks], axis=1)
-    jac = tip_jacobian(joints, v0)
-    linear = np.linalg.norm(np.einsum("mcp,sp->msc", jac, dev), axis=2)
+    errors, linear = (np.concatenate([c[k] for c in chunks], axis=1) for k in ("errors", "linear"))
     var = spec.half_widths() ** 2 * DISTRIBUTIONS[spec.distribution]
     per_param = np.einsum("mcp,p->mp", jac**2, var)  # E|e|² per parameter, per point
     keys = list(spec.tolerances)
