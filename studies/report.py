@@ -33,6 +33,7 @@ from hybrid5.kinematics.files import atomic_path, save_figure, write_json, write
 
 from .report_base import Numbers, ReportConfig, Section
 from .report_sections import SECTIONS
+from .trajectory_file import Trajectory, write_trajectory
 
 __all__ = ["SECTIONS", "Numbers", "Report", "ReportConfig", "Section", "run_report",
            "write_report"]
@@ -101,10 +102,8 @@ def _write_data(name: str, value: Any, out: Path) -> str:
         path = out / f"{name}.nc"
         with atomic_path(path) as tmp:
             value.to_netcdf(tmp)
-    elif hasattr(value, "to_csv"):
-        path = out / f"{name}.csv"
-        with atomic_path(path) as tmp:
-            value.to_csv(tmp)
+    elif isinstance(value, Trajectory):
+        path = write_trajectory(out / f"{name}.csv", value)
     else:
         path = write_json(out / f"{name}.json", value)
     return path.name

@@ -27,6 +27,7 @@ from .report_calibration import section_calibration
 from .report_smoothness import section_smoothness
 from .synthesis.cycle_results import CycleOptimum
 from .synthesis.results import StudyOptimum
+from .trajectory_file import Trajectory
 
 # --- the seed paper -----------------------------------------------------------------------------
 
@@ -173,7 +174,8 @@ convex cross-check (SOCP, Clarabel) on the same grid gives {socp_duration:.4f} s
 limit is {v.worst.name} at {v.worst.ratio:.4f} x its limit. Binding limits (intervals): {binding}.
 """
     return Section("topp", "Time-optimal standard cycle", text, {"topp_cycle": fig},
-                   {"topp_cycle": result.sample(1000.0)}, numbers)
+                   {"topp_cycle": Trajectory.from_samples(result.sample(1000.0), design=robot.design)},
+                   numbers)
 
 
 # --- the simplified dynamics --------------------------------------------------------------------
@@ -347,7 +349,8 @@ Every trajectory is verified between nodes (torques, speeds, clearances); MuJoCo
 obstacle solutions open loop on their own torques (the figure: the move without roll).
 """
     return Section("mintime", "Minimum-time motion, path free", text, {"mintime_no_roll": fig},
-                   {"mintime_no_roll": results["no roll"].sample(1000.0)}, numbers)
+                   {"mintime_no_roll": Trajectory.from_samples(results["no roll"].sample(1000.0),
+                                                               design=robot.design)}, numbers)
 
 
 # --- dimensional synthesis ----------------------------------------------------------------------

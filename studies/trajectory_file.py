@@ -49,6 +49,7 @@ __all__ = [
     "Trajectory",
     "TrajectoryFileError",
     "column_names",
+    "design_metadata",
     "generator",
     "motor_side",
     "read_trajectory",
@@ -154,6 +155,20 @@ class Trajectory:
                 raise InvalidInputError(f"Trajectory.{name}: expected shape ({t.shape[0]}, 5), "
                                         f"got {arr.shape}")
             object.__setattr__(self, name, arr)
+
+    @classmethod
+    def from_samples(cls, samples, *, design: Design | None = None,
+                     metadata: dict | None = None) -> Trajectory:
+        """The joint quantities of sampled motion (:class:`hybrid5.optim.topp.TrajectorySamples`,
+        from ``ToppResult.sample`` or ``MinTimeResult.sample``): ``t, q, qd, qdd``, ``qddd``
+        where it has one, ``tau`` unless it is NaN (no dynamics model); ``design`` adds its
+        name and digest to the metadata (:func:`design_metadata`)."""
+        tau = samples.tau
+        if tau is not None and np.isnan(tau).all():
+            tau = None
+        meta = design_metadata(design) | dict(metadata or {})
+        return cls(samples.t, samples.q, samples.qd, samples.qdd, samples.qddd, tau,
+                   metadata=meta)
 
     @property
     def rate(self) -> float | None:
@@ -421,6 +436,12 @@ def _metadata_lines(meta: dict) -> list[str]:
     return out
 
 
+def design_metadata(design: Design | None) -> dict:
+    """The metadata ``design`` (name) and ``design_digest`` (:attr:`Design.digest`) of a design;
+    empty for None."""
+    return {} if design is None else {"design": design.name, "design_digest": design.digest}
+
+
 def write_trajectory(path, trajectory: Trajectory, *, design: Design | None = None,
                      motor: bool = False, metadata: dict | None = None) -> Path:
     """Write ``trajectory`` to ``path`` in this format, atomically; return the path.
@@ -453,8 +474,7 @@ def write_trajectory(path, trajectory: Trajectory, *, design: Design | None = No
         traj = replace(traj, motor=motor_side(traj.q, traj.qd, traj.tau, design.drives))
     meta = dict(traj.metadata)
     meta.update({"format": FORMAT, "generator": generator()})
-    if design is not None:
-        meta.update({"design": design.name, "design_digest": design.digest})
+    meta.update(design_metadata(design))
     meta.pop("rate_hz", None)
     meta.update(metadata or {})
     rate = replace(traj, metadata=meta).rate

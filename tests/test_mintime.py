@@ -22,6 +22,7 @@ from hybrid5.optim.mintime import (
 from hybrid5.optim.paths import JointPath, line, standard_cycle
 from hybrid5.optim.status import InfeasibleError, Status
 from hybrid5.optim.topp import Limits, topp
+from hybrid5.studies.trajectory_file import Trajectory, read_trajectory, write_trajectory
 
 A = np.array([-0.1525, 0.0, -0.85, 0.0, 0.0])
 B = np.array([0.1525, 0.0, -0.85, 0.0, math.pi / 2])
@@ -196,12 +197,14 @@ def test_plots_return_figures(obstacle):
 
 
 def test_csv_columns(free, tmp_path):
-    out = free.to_csv(tmp_path / "traj.csv", rate=2000.0)
-    header = out.read_text().splitlines()[0].split(",")
-    assert header == ["t"] + [f"{k}{j}" for k in ("q", "qd", "qdd", "tau") for j in range(1, 6)]
-    data = np.loadtxt(out, delimiter=",", skiprows=1)
-    assert data[-1, 0] == pytest.approx(free.duration)
-    assert np.abs(data[:, 16:21] / free.limits.joint_torque).max() <= 1.01
+    """The sampled free-path motion as a trajectory file: SI columns with units, the torques
+    within their limits, the last sample at or just past the motion's end."""
+    out = write_trajectory(tmp_path / "traj.csv", Trajectory.from_samples(free.sample(2000.0)))
+    header = [line for line in out.read_text().splitlines() if not line.startswith("#")][0]
+    assert header.split(",")[:2] == ["t_s", "theta1_rad"] and "tau5_Nm" in header
+    back = read_trajectory(out, need=("q", "qd", "qdd", "tau"))
+    assert 0.0 <= back.t[-1] - free.duration < 1 / 2000.0
+    assert np.abs(back.tau / free.limits.joint_torque).max() <= 1.01
 
 
 @pytest.mark.slow

@@ -3,7 +3,6 @@ verification between gridpoints, the robustness suite (tests/data/topp_robustnes
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 from pathlib import Path
@@ -30,6 +29,7 @@ from hybrid5.optim.topp import (
 )
 from hybrid5.optim.topp import solve as topp_solve
 from hybrid5.optim.topp.solvers import Profile
+from hybrid5.studies.trajectory_file import Trajectory, read_trajectory, write_trajectory
 
 SUITE = yaml.safe_load((Path(__file__).parent / "data" / "topp_robustness.yaml").read_text())
 
@@ -258,13 +258,16 @@ def test_trajectory_samples_are_consistent(cycle_result, robot):
 
 
 def test_csv_and_json_export(cycle_result, tmp_path):
-    out = cycle_result.sample(1000.0).to_csv(tmp_path / "traj.csv")
-    with out.open() as fh:
-        rows = list(csv.reader(fh))
-    assert rows[0] == ["t"] + [f"{k}{j}" for k in ("q", "qd", "qdd", "tau") for j in range(1, 6)]
-    data = np.array(rows[1:], dtype=float)
-    assert data.shape[0] == math.floor(cycle_result.duration * 1000) + 2
-    np.testing.assert_allclose(np.diff(data[:-1, 0]), 1e-3, atol=1e-12)
+    """The samples written as a trajectory file read back exactly: uniform t_k = k/rate to the
+    end held, the joints and torques of the result."""
+    samples = cycle_result.sample(1000.0)
+    out = write_trajectory(tmp_path / "traj.csv", Trajectory.from_samples(samples))
+    back = read_trajectory(out, need=("q", "qd", "qdd", "tau"))
+    assert back.t.size == math.ceil(cycle_result.duration * 1000) + 1
+    np.testing.assert_array_equal(back.t, np.arange(back.t.size) / 1000.0)
+    for name in ("q", "qd", "qdd", "tau"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(samples, name))
+    assert back.rate == 1000.0
     summary = json.loads(cycle_result.write_summary(tmp_path / "s.json").read_text())
     assert summary["success"] is True
     assert summary["duration_s"] == pytest.approx(cycle_result.duration)

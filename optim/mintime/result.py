@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -173,10 +172,6 @@ class MinTimeResult(SolveResult):
         with np.errstate(invalid="ignore", divide="ignore"):
             sdd = np.where(speed > 1e-12, np.einsum("ij,ij->i", vel, acc) / speed, 0.0)
         return TrajectorySamples(tt, s, speed, sdd, q, qd, qdd, tau, speed)
-
-    def to_csv(self, path: str | Path, rate: float = 1000.0) -> Path:
-        """CSV with columns ``t, q1..q5, qd1..qd5, qdd1..qdd5, tau1..tau5`` (SI), as TOPP's."""
-        return self.sample(rate).to_csv(path)
 
     def tip(self, t) -> np.ndarray:
         """Tool tip (m) at times ``t`` (n,), shape (n, 3)."""

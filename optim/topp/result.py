@@ -2,14 +2,10 @@
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
-
-from hybrid5.kinematics.files import atomic_path
 
 from ..limits import MotionLimits
 from ..paths import JointPath
@@ -39,17 +35,6 @@ class TrajectorySamples:
     tool_speed: np.ndarray
     sddd: np.ndarray | None = None
     qddd: np.ndarray | None = None
-
-    def to_csv(self, path: str | Path) -> Path:
-        """Write columns ``t, q1..q5, qd1..qd5, qdd1..qdd5, tau1..tau5`` (SI units)."""
-        out = Path(path)
-        header = ["t"] + [f"{k}{j}" for k in ("q", "qd", "qdd", "tau") for j in range(1, 6)]
-        data = np.column_stack([self.t, self.q, self.qd, self.qdd, self.tau])
-        with atomic_path(out) as tmp, tmp.open("w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(header)
-            writer.writerows(data.tolist())
-        return out
 
 
 @dataclass

@@ -215,7 +215,7 @@ def run_mintime(*, start, goal, out: Path, floor, keep_out, obstacle: bool, clea
     n_samples = check_samples(rate, result.duration)
     t_out = time.perf_counter()
     samples = result.sample(rate)
-    trajectory = Trajectory(samples.t, samples.q, samples.qd, samples.qdd, tau=samples.tau)
+    trajectory = Trajectory.from_samples(samples)
     info = result.summary()
     info.update({"design": robot.design.name, "design_digest": robot.design.digest,
                  "rate_hz": rate, "samples": n_samples, "csv": str(out)})

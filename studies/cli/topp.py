@@ -234,8 +234,7 @@ def run_topp(*, out: Path, cycle: bool, waypoints: Path | None, center, blend_ra
     n_samples = check_samples(rate, result.duration)
     t_out = time.perf_counter()
     samples = result.sample(rate)
-    trajectory = Trajectory(samples.t, samples.q, samples.qd, samples.qdd, samples.qddd,
-                            samples.tau)
+    trajectory = Trajectory.from_samples(samples)
     notes = list(tool_path.notes)
     info = result.summary()
     info.update({"design": robot.design.name, "design_digest": robot.design.digest,
