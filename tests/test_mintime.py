@@ -200,8 +200,9 @@ def test_csv_columns(free, tmp_path):
     """The sampled free-path motion as a trajectory file: SI columns with units, the torques
     within their limits, the last sample at or just past the motion's end."""
     out = write_trajectory(tmp_path / "traj.csv", Trajectory.from_samples(free.sample(2000.0)))
-    header = [line for line in out.read_text().splitlines() if not line.startswith("#")][0]
-    assert header.split(",")[:2] == ["t_s", "theta1_rad"] and "tau5_Nm" in header
+    header = next(line for line in out.read_text().splitlines() if not line.startswith("#"))
+    assert header.split(",")[:2] == ["t_s", "theta1_rad"]
+    assert "tau5_Nm" in header
     back = read_trajectory(out, need=("q", "qd", "qdd", "tau"))
     assert 0.0 <= back.t[-1] - free.duration < 1 / 2000.0
     assert np.abs(back.tau / free.limits.joint_torque).max() <= 1.01
