@@ -34,11 +34,12 @@ from hybrid5.optim.identification import (
     random_fourier,
 )
 
-__all__ = ["TRUE_SCALES", "IdentificationConfig", "IdentificationStudy", "mujoco_torques",
-           "run_identification", "true_design"]
+__all__ = ["TRUE_COULOMB", "TRUE_SCALES", "TRUE_VISCOUS", "IdentificationConfig",
+           "IdentificationStudy", "held_out_motion", "mujoco_torques", "run_identification",
+           "simulated_log", "true_design"]
 
 #: Mass factors of the simulated robot against the prior (15-500 % different), per body.
-TRUE_SCALES = {"payload": 1.5, "platform": 1.15, "arm": 1.3, "forearm": 1.5, "tool": 1.2}
+TRUE_SCALES = {"payload": 3.0, "platform": 1.25, "arm": 1.3, "forearm": 1.5, "tool": 1.5}
 #: Friction of the simulated robot, joint side: Coulomb (N·m) and viscous (N·m·s/rad).
 TRUE_COULOMB = (0.3, 0.3, 0.3, 0.01, 0.01)
 TRUE_VISCOUS = (0.05, 0.05, 0.05, 0.002, 0.002)
@@ -172,11 +173,16 @@ def simulated_log(model: MujocoModel, dynamics: Dynamics, trajectory: FourierTra
             "tau_true": tau}
 
 
+def held_out_motion(config: IdentificationConfig) -> FourierTrajectory:
+    """The motion the identified model must predict: another random series, faster (2 s)."""
+    return random_fourier(harmonics=5, period=2.0, seed=config.seed + 101, fill=0.5)
+
+
 def run_identification(config: IdentificationConfig = IdentificationConfig()) -> IdentificationStudy:
     """Excite, log (MuJoCo), identify and predict a held-out motion; see the module notes."""
     prior = Design.load(config.design)
     truth = true_design(prior, config.scales)
-    dyn = Dynamics(Robot(prior))
+    dyn = Dynamics(Robot(prior), jit=False)  # a few thousand states: compiling costs more
     reg = Regressor(dyn)
     base = base_parameters(reg)
     if config.max_iter > 0:
@@ -189,11 +195,10 @@ def run_identification(config: IdentificationConfig = IdentificationConfig()) ->
                                     seed=config.seed, fill=0.5)
     model = MujocoModel(truth)
     log = simulated_log(model, dyn, trajectory, config.rate, config.noise, config.seed + 1)
-    held = simulated_log(model, dyn, random_fourier(harmonics=4, period=3.0, seed=config.seed + 100,
-                                                    fill=0.6), config.rate, config.noise,
+    held = simulated_log(model, dyn, held_out_motion(config), config.rate, config.noise,
                          config.seed + 2)
     result = identify(reg, log["q"], log["qd"], log["qdd"], log["tau"], base=base)
-    predicted = Dynamics(Robot(result.design)).inverse_dynamics(held["q"], held["qd"], held["qdd"])
+    predicted = Dynamics(Robot(result.design), jit=False).inverse_dynamics(held["q"], held["qd"], held["qdd"])
     nominal = dyn.inverse_dynamics(held["q"], held["qd"], held["qdd"])
     return IdentificationStudy(prior, truth, excitation, trajectory, log, held, result,
                                predicted, nominal)

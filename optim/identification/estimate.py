@@ -12,9 +12,10 @@ held known subtracted) and the base regressor :math:`Y_b` (:mod:`.base`):
    standard errors :math:`\sqrt{\Sigma_{kk}}`.
 3. **Physically consistent** standard parameters (Sousa & Cortesão 2014; Wensing et al. 2017 for
    the semidefinite form): the same weighted residual over :math:`\pi` (:math:`Y\pi = Y_b\beta`),
-   plus a small pull :math:`\rho|(\pi_d - \pi_{0,d})/\pi_{0,d}|^2` of the dependent parameters
-   (and the arm mass) to the prior design, which fixes the directions the data cannot see, subject to positive masses (:data:`MIN_MASS`), and for each
-   body with a point mass :math:`m` at distance :math:`c = h/m` and an inertia :math:`I`
+   (divided by the weighted torques' sum of squares), plus a small pull
+   :math:`\rho|(\pi_d - \pi_{0,d})/\pi_{0,d}|^2` of the dependent parameters
+   (and the arm mass) to the prior design, which fixes the directions the data cannot see,
+   subject to positive masses (:data:`MIN_MASS`), and for each body with a point mass :math:`m` at distance :math:`c = h/m` and an inertia :math:`I`
    about its centre (:math:`K = I + mc^2`), the linear matrix inequality
 
    .. math::
@@ -56,8 +57,11 @@ __all__ = ["MIN_MASS", "MIN_RANGE", "PRIOR_WEIGHT", "Identification", "identify"
 MIN_MASS = 1e-3
 #: A joint that moves less than this (rad, peak to peak) is still.
 MIN_RANGE = 1e-4
-#: Weight of the pull to the prior design, per parameter, against unit-variance torque rows.
-PRIOR_WEIGHT = 1e-4
+#: Weight of the pull to the prior design, per parameter (relative change squared), against
+#: the weighted torque residual divided by the weighted torques' sum of squares.
+PRIOR_WEIGHT = 1e-8
+#: Smallest torque noise assumed, as a fraction of each joint's RMS torque.
+SIGMA_FLOOR = 1e-4
 #: A log's base regressor is rank deficient when a singular value of its column-normalised
 #: stack is below this fraction of the largest.
 LOG_RANK_TOL = 1e-6
@@ -238,7 +242,8 @@ def identify(regressor: Regressor, q, qd, qdd, tau, *, prior: Design | None = No
         beta0 = np.linalg.lstsq(A0, b0, rcond=None)[0]
         r0 = (A0 @ beta0 - b0).reshape(n, 5)
         sigma = np.sqrt((r0**2).sum(axis=0) / (n - nb / 5))
-        sigma = np.maximum(sigma, 1e-9 * max(sigma.max(), 1e-300))
+        # a noise-free log: the noise is taken as no less than 1e-4 of each joint's torque
+        sigma = np.maximum(sigma, SIGMA_FLOOR * np.sqrt((tau**2).mean(axis=0)) + 1e-300)
         w = 1.0 / sigma
         A, b = (Yb * w[None, :, None]).reshape(-1, nb), (y * w).reshape(-1)
         beta, *_ = np.linalg.lstsq(A, b, rcond=None)
@@ -262,24 +267,29 @@ def identify(regressor: Regressor, q, qd, qdd, tau, *, prior: Design | None = No
 
 def _consistent(Y, y, w, pi0, prior, base, known, prior_weight):
     """The physically consistent standard parameters (cvxpy + Clarabel); see the module notes."""
-    unknown = base.unknown
-    A = (Y[..., unknown] * w[None, :, None]).reshape(-1, unknown.size)
+    # the data term over the base parameters beta(pi) = pi_b + K pi_d (full column rank, so
+    # the problem is well posed); |A beta - b|^2 = |R beta - Q^T b|^2 + const, A's columns unit
+    Ab = (base.columns(Y) * w[None, :, None]).reshape(-1, base.count)
+    norms = np.linalg.norm(Ab, axis=0)
+    Q, R = np.linalg.qr(Ab / norms)
     b = (y * w).reshape(-1)
-    # the normal-equation square root keeps the problem small: |A x - b|^2 = |R x - Q^T b|^2 + c
-    Q, R = np.linalg.qr(A)
     rhs = Q.T @ b
-    x = cp.Variable(N_PARAMETERS)
-    arm_mass = cp.Variable()
+    size = float(np.linalg.norm(rhs))  # the data term divided by the weighted torques' size
+    R, rhs = R / size, rhs / size
+    # the variables in units of the prior's values (z = pi / |pi_0|)
     scale = np.where(np.abs(pi0) > 0, np.abs(pi0), 1e-3)
+    z = cp.Variable(N_PARAMETERS)
+    x = cp.multiply(scale, z)
+    beta = x[base.independent] + (base.K @ x[base.dependent] if base.dependent.size else 0.0)
+    arm_mass = cp.Variable()
     m0 = prior.body.arm_mass
     # the pull acts on the dependent parameters only: the data fix beta = pi_b + K pi_d
     pull = base.dependent
-    cost = cp.sum_squares(R @ x[unknown] - rhs) + prior_weight * (
-        cp.sum_squares(cp.multiply(1.0 / scale[pull], x[pull] - pi0[pull]))
-        + cp.square((arm_mass - m0) / m0))
+    cost = (cp.sum_squares(R @ cp.multiply(norms, beta) - rhs) + prior_weight * (cp.sum_squares(z[pull] - pi0[pull] / scale[pull])
+                              + cp.square(arm_mass / m0 - 1.0)))
     g = prior.geometry
     p = {k: x[i] for k, i in _P.items()}
-    cons = [x[known] == pi0[known], arm_mass >= MIN_MASS]
+    cons = [z[known] == pi0[known] / scale[known], arm_mass >= MIN_MASS]
     cons += [p[k] >= MIN_MASS for k in _MUST_HAVE_MASS]
     cons += [p[k] >= 0 for k in _NONNEGATIVE]
     bodies = ((p["arm_inertia"], p["arm_moment"], arm_mass, g.L1),
@@ -299,6 +309,6 @@ def _consistent(Y, y, w, pi0, prior, base, known, prior_weight):
     iterations = int(problem.solver_stats.num_iters or 0)
     if not status.is_success:
         return pi0, m0, status, iterations
-    pi = np.asarray(x.value, dtype=float)
+    pi = np.asarray(z.value, dtype=float) * scale
     pi[known] = pi0[known]
     return pi, float(arm_mass.value), status, iterations

@@ -37,7 +37,7 @@ from hybrid5.kinematics.errors import InvalidInputError
 from hybrid5.kinematics.regressor import N_PARAMETERS, Regressor
 
 from ..limits import MotionLimits, MotionState
-from ..status import SolveResult, SolverError, SolveStats, check_status, from_ipopt
+from ..status import SolverError, SolveResult, SolveStats, check_status, from_ipopt
 from ..verify import Verification, check_motion
 from .base import BaseParameters
 from .estimate import log_condition
@@ -48,7 +48,7 @@ __all__ = ["DEFAULT_BOX", "NLP_SAMPLES", "ExcitationResult", "FourierTrajectory"
 #: Pose box (x, y, z in m; alpha, beta in rad) of the excitation, inside wu2017's workspace.
 DEFAULT_BOX = ((-0.18, 0.18), (-0.18, 0.18), (-0.98, -0.80), (-1.4, 1.4), (-3.0, 3.0))
 #: Samples of the period at which the NLP evaluates the regressor and the limits.
-NLP_SAMPLES = int(__import__('os').environ.get('NS', 40))
+NLP_SAMPLES = 40
 
 
 @dataclass(frozen=True)
@@ -160,13 +160,6 @@ class ExcitationResult(SolveResult):
         return out
 
 
-def _jit_options(jit: bool) -> dict:
-    if not jit:
-        return {}
-    import tempfile, os
-    return {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "directory": tempfile.gettempdir() + os.sep}}
-
-
 def _column_norms(regressor, base, trajectory) -> np.ndarray:
     """Column lengths (nb,) of the torque-limit-weighted base regressor at the NLP samples."""
     t = np.arange(NLP_SAMPLES) * trajectory.period / NLP_SAMPLES
@@ -187,7 +180,7 @@ def trajectory_condition(regressor: Regressor, base: BaseParameters, trajectory,
 
 def excite(regressor: Regressor, base: BaseParameters, *, box=DEFAULT_BOX, harmonics: int = 5,
            period: float = 4.0, rate: float = 250.0, margin: float = 0.7, seed: int = 0,
-           max_iter: int = 300, tol: float = 1e-3, jit: bool = False, expand: bool = True, limits: MotionLimits | None = None) -> ExcitationResult:
+           max_iter: int = 300, tol: float = 1e-3, limits: MotionLimits | None = None) -> ExcitationResult:
     r"""An excitation trajectory: the series that minimises the regressor's condition number.
 
     Parameters
@@ -261,10 +254,8 @@ def excite(regressor: Regressor, base: BaseParameters, *, box=DEFAULT_BOX, harmo
                               np.tile(speed, NLP_SAMPLES), np.tile(torque, NLP_SAMPLES)])
         w = ca.vertcat(ca.vec(a), ca.vec(b))
         solver = ca.nlpsol("excitation", "ipopt", {"x": w, "f": objective, "g": g}, {
-            "expand": bool(expand),
             "ipopt.hessian_approximation": "limited-memory", "ipopt.max_iter": int(max_iter),
-            "ipopt.print_level": 0, "print_time": False, "ipopt.tol": float(tol),
-            **_jit_options(jit)})
+            "ipopt.print_level": 0, "print_time": False, "ipopt.tol": float(tol)})
     with stats.timer("solve"):
         w0 = np.concatenate([start.a.ravel(order="F"), start.b.ravel(order="F")])
         sol = solver(x0=w0, lbg=lbg, ubg=ubg)
@@ -273,7 +264,7 @@ def excite(regressor: Regressor, base: BaseParameters, *, box=DEFAULT_BOX, harmo
     stats.iterations = int(ipopt.get("iter_count", 0))
     stats.attempts = 1
     message = f"IPOPT {ipopt['return_status']} after {stats.iterations} iterations"
-    print("STATUS", status); status = type(status).OPTIMAL if not status.is_success else status
+    check_status(status, message)
     wopt = np.asarray(sol["x"]).ravel()
     n5 = 5 * harmonics
     trajectory = FourierTrajectory(start.centre, wopt[:n5].reshape(5, harmonics, order="F"),
