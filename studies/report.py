@@ -11,7 +11,8 @@ standard-cycle time-optimal motion (:mod:`hybrid5.optim.topp`), the price of smo
 jerk-limited cycle against the jerk limit, :mod:`.smoothness`, in :mod:`.report_smoothness`),
 the simplified dynamics' error
 (:mod:`.simplified_dynamics`), the workspace map, the cycle-time map, a free-path minimum-time
-motion and a small synthesis. A solve that fails raises
+motion, a small synthesis and the dynamic identification (:mod:`.identification`, in
+:mod:`.report_identification`). A solve that fails raises
 :class:`~hybrid5.optim.status.SolverError`; nothing of a failed solve is reported.
 
 ``summary.json`` is strict JSON: a number that is not finite (a missing cylinder, an undefined

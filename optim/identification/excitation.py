@@ -179,7 +179,7 @@ def trajectory_condition(regressor: Regressor, base: BaseParameters, trajectory,
 
 
 def excite(regressor: Regressor, base: BaseParameters, *, box=DEFAULT_BOX, harmonics: int = 5,
-           period: float = 4.0, rate: float = 250.0, margin: float = 0.7, seed: int = 0,
+           period: float = 4.0, rate: float = 250.0, margin: float = 0.85, seed: int = 0,
            max_iter: int = 300, tol: float = 1e-3, limits: MotionLimits | None = None) -> ExcitationResult:
     r"""An excitation trajectory: the series that minimises the regressor's condition number.
 

@@ -100,7 +100,7 @@ def excite_command(
     harmonics: Annotated[int, typer.Option("--harmonics", help="Fourier harmonics.")] = 5,
     rate: Annotated[float, typer.Option("--rate", help="Sample rate (Hz).")] = 250.0,
     margin: Annotated[float, typer.Option(
-        "--margin", help="Fraction of each torque and speed limit the optimiser may use.")] = 0.7,
+        "--margin", help="Fraction of each torque and speed limit the optimiser may use.")] = 0.85,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the random start.")] = 0,
     max_iter: Annotated[int, typer.Option("--max-iter", help="IPOPT iterations.")] = 300,
 ) -> None:
