@@ -15,8 +15,9 @@ held known subtracted) and the base regressor :math:`Y_b` (:mod:`.base`):
    (divided by the weighted torques' sum of squares), plus a small pull
    :math:`\rho|(\pi_d - \pi_{0,d})/\pi_{0,d}|^2` of the dependent parameters
    (and the arm mass) to the prior design, which fixes the directions the data cannot see,
-   subject to positive masses (:data:`MIN_MASS`), and for each body with a point mass :math:`m` at distance :math:`c = h/m` and an inertia :math:`I`
-   about its centre (:math:`K = I + mc^2`), the linear matrix inequality
+   subject to positive masses (:data:`MIN_MASS`), and for each body with a point mass
+   :math:`m` at distance :math:`c = h/m` and an inertia :math:`I` about its centre
+   (:math:`K = I + mc^2`), the linear matrix inequality
 
    .. math::
        \begin{bmatrix} K & h \\ h & m \end{bmatrix} \succeq 0
@@ -285,8 +286,8 @@ def _consistent(Y, y, w, pi0, prior, base, known, prior_weight):
     m0 = prior.body.arm_mass
     # the pull acts on the dependent parameters only: the data fix beta = pi_b + K pi_d
     pull = base.dependent
-    cost = (cp.sum_squares(R @ cp.multiply(norms, beta) - rhs) + prior_weight * (cp.sum_squares(z[pull] - pi0[pull] / scale[pull])
-                              + cp.square(arm_mass / m0 - 1.0)))
+    cost = cp.sum_squares(R @ cp.multiply(norms, beta) - rhs) + prior_weight * (
+        cp.sum_squares(z[pull] - pi0[pull] / scale[pull]) + cp.square(arm_mass / m0 - 1.0))
     g = prior.geometry
     p = {k: x[i] for k, i in _P.items()}
     cons = [z[known] == pi0[known] / scale[known], arm_mass >= MIN_MASS]

@@ -14,10 +14,12 @@ from hybrid5.kinematics.regressor import PARAMETER_NAMES, Regressor
 from hybrid5.optim.identification import base_parameters, excite, filter_log, identify
 from hybrid5.optim.identification.filtering import DEFAULT_CUTOFF
 from hybrid5.optim.limits import MotionLimits
+from hybrid5.optim.status import SolverError
 
 from ..trajectory_file import Trajectory, read_trajectory, write_trajectory
 from . import app
 from .common import EXIT_CODES_HELP, CliError, DesignOption, exit_on_error, help_text, load_robot
+from .topp import EXIT_SOLVER
 
 #: Columns printed per base parameter.
 _TABLE = "{name:<26} {unit:<10} {wls:>12} {se:>10} {consistent:>12}"
@@ -76,7 +78,10 @@ def identify_command(
             filtered = filter_log(log.t, log.q, log.tau, cutoff=cutoff or DEFAULT_CUTOFF)
             q, qd, qdd, tau = filtered.q, filtered.qd, filtered.qdd, filtered.tau
         reg = Regressor(Dynamics(robot, jit=False))
-        result = identify(reg, q, qd, qdd, tau, unknown=names)
+        try:
+            result = identify(reg, q, qd, qdd, tau, unknown=names)
+        except SolverError as err:
+            raise CliError(f"the consistent solve failed: {err}", EXIT_SOLVER) from None
         result.design.save(out)
         if report is not None:
             result.write_summary(report)
@@ -121,8 +126,11 @@ def excite_command(
         robot = load_robot(design)
         dyn = Dynamics(robot, jit=False)
         reg = Regressor(dyn)
-        result = excite(reg, base_parameters(reg), harmonics=harmonics, period=period, rate=rate,
-                        margin=margin, seed=seed, max_iter=max_iter)
+        try:
+            result = excite(reg, base_parameters(reg), harmonics=harmonics, period=period,
+                            rate=rate, margin=margin, seed=seed, max_iter=max_iter)
+        except SolverError as err:
+            raise CliError(f"the excitation solve failed: {err}", EXIT_SOLVER) from None
         t = result.trajectory.times(rate)
         motion = dyn.task_inverse_dynamics(*result.trajectory.poses(t))
         traj = Trajectory(t=t, q=motion.q, qd=motion.qd, qdd=motion.qdd, tau=motion.tau)
@@ -141,8 +149,10 @@ def excite_command(
 _IDENTIFY_EPILOG = (
     "Input: a trajectory CSV (docs/trajectory-files.md) with t, the joints and tau1..tau5; rates "
     "and accelerations are used when present, else estimated (--filter). Parameters the log "
-    "cannot determine are named and nothing is written.\n\n" + EXIT_CODES_HELP)
+    "cannot determine are named and nothing is written.\n\n" + EXIT_CODES_HELP
+    + " 5: the consistent solve failed.")
 
 app.command("identify", help=help_text(identify_command.__doc__), epilog=_IDENTIFY_EPILOG)(
     identify_command)
-app.command("excite", help=help_text(excite_command.__doc__), epilog=EXIT_CODES_HELP)(excite_command)
+app.command("excite", help=help_text(excite_command.__doc__),
+            epilog=EXIT_CODES_HELP + " 5: IPOPT failed or the result broke a limit.")(excite_command)
