@@ -116,9 +116,9 @@ def plot_condition(study: IdentificationStudy, random_condition: float):
     axes[0].set_ylabel("singular value / largest")
     axes[0].set_title("Logged excitation: base regressor spectrum")
     axes[0].grid(alpha=0.3, which="both")
-    labels, values = ["logged excitation"], [s[0] / s[-1]]
+    labels, values = ["logged (random Fourier)"], [s[0] / s[-1]]
     if np.isfinite(random_condition):
-        labels.insert(0, "random Fourier")
+        labels = ["random Fourier (IPOPT's start)", "optimised (IPOPT)"]
         values.insert(0, random_condition)
     axes[1].bar(labels, values, color=["C7", "C0"][-len(values):])
     axes[1].axhline(100.0, color="k", lw=0.8, ls="--", label="bound 100")

@@ -169,6 +169,10 @@ def test_cli_identify_writes_a_loadable_design(tmp_path, log, truth, base):
     back = Design.load(out)
     np.testing.assert_allclose(base.of(standard_parameters(back)),
                                base.of(standard_parameters(truth)), rtol=1e-3, atol=1e-6)
+    # positions only: rates and accelerations by the zero-phase filter
+    write_trajectory(path, Trajectory(t=log["t"], q=log["q"], tau=log["tau"]))
+    r = CliRunner().invoke(app, ["identify", "--in", str(path), "--out", str(out)])
+    assert r.exit_code == 0, r.output
     # a missing torque column: exit 2, nothing written
     write_trajectory(path, Trajectory(t=log["t"], q=log["q"], qd=log["qd"], qdd=log["qdd"]))
     out2 = tmp_path / "none.toml"

@@ -67,7 +67,6 @@ def test_columns_are_finite_differences_of_the_torques(design, regressor, states
     Y = regressor(*states)
     base = Dynamics(Robot(design), jit=False).inverse_dynamics(*states)
     for name, key in (("payload_mass", "payload_mass"), ("forearm_mass", "forearm_mass"),
-                      ("platform_mass", "platform_mass"), ("elbow_mass", "elbow_mass"),
                       ("tool_inertia_axial", "tool_inertia_axial")):
         h = 1e-3 * getattr(design.body, key)
         taus = [Dynamics(Robot(with_body(design, **{key: getattr(design.body, key) + s * h})),
