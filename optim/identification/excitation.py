@@ -27,7 +27,7 @@ the project's verification (:func:`hybrid5.optim.verify.check_motion`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -143,6 +143,8 @@ class ExcitationResult(SolveResult):
         The same for the random series IPOPT started from.
     verification : Verification
         Every limit of ``limits`` at the log rate.
+    rate : float
+        That rate (Hz).
     """
 
     trajectory: FourierTrajectory | None = None
@@ -150,7 +152,6 @@ class ExcitationResult(SolveResult):
     condition_start: float = float("nan")
     verification: Verification | None = None
     rate: float = 250.0
-    samples: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
         out = super().summary()
@@ -202,6 +203,9 @@ def excite(regressor: Regressor, base: BaseParameters, *, box=DEFAULT_BOX, harmo
         Of the random start.
     max_iter : int
         IPOPT iterations.
+    tol : float
+        IPOPT's tolerance on its scaled optimality error (the objective is a logarithm, so 1e-3
+        is a relative change of the condition measure of about 0.1 %).
     limits : MotionLimits, optional
         Verified limits (default the design's torque and speed limits).
 
@@ -255,7 +259,8 @@ def excite(regressor: Regressor, base: BaseParameters, *, box=DEFAULT_BOX, harmo
         w = ca.vertcat(ca.vec(a), ca.vec(b))
         solver = ca.nlpsol("excitation", "ipopt", {"x": w, "f": objective, "g": g}, {
             "ipopt.hessian_approximation": "limited-memory", "ipopt.max_iter": int(max_iter),
-            "ipopt.print_level": 0, "print_time": False, "ipopt.tol": float(tol)})
+            "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
+            "ipopt.tol": float(tol)})
     with stats.timer("solve"):
         w0 = np.concatenate([start.a.ravel(order="F"), start.b.ravel(order="F")])
         sol = solver(x0=w0, lbg=lbg, ubg=ubg)
