@@ -45,6 +45,7 @@ import numpy as np
 from .design import JOINT_NAMES, Body, Design, Drives
 from .dynamics import Dynamics, body_values, compile_function, energies, lagrange_torques
 from .errors import InvalidInputError
+from .robot import as_rows
 
 #: Inertial parameters of the body model (kg, kg·m, kg·m²), in the order of :math:`\pi`.
 INERTIAL_NAMES = (
@@ -223,11 +224,15 @@ class Regressor:
         (5, 28) or (N, 5, 28) array
             :math:`\partial\tau_j/\partial\pi_k`, columns in :data:`PARAMETER_NAMES` order.
         """
-        dyn = self.dynamics
-        rows, single = dyn._joints(q)
-        rates = dyn._rows(qd, rows.shape[0], "qd", tuple(f"{n}_dot" for n in JOINT_NAMES))
-        accs = dyn._rows(qdd, rows.shape[0], "qdd", tuple(f"{n}_ddot" for n in JOINT_NAMES))
+        rows, single = as_rows(q, 5, "joints", JOINT_NAMES)
+        self.dynamics.robot.fk(rows, strict=True)
         n = rows.shape[0]
+        rates, accs = (as_rows(v, 5, what, tuple(f"{j}_{suffix}" for j in JOINT_NAMES))[0]
+                       for v, what, suffix in ((qd, "qd", "dot"), (qdd, "qdd", "ddot")))
+        for what, v in (("qd", rates), ("qdd", accs)):
+            if v.shape[0] != n:
+                raise InvalidInputError(f"{what}: {v.shape[0]} row(s), but the joints have {n}; "
+                                        f"give one row per state")
         flat = np.asarray(self._fn.map(n).call([ca.DM(c.T) for c in (rows, rates, accs)])[0])
         out = flat.reshape(5, n, N_PARAMETERS).transpose(1, 0, 2)
         return out[0] if single else out
