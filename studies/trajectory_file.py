@@ -443,7 +443,8 @@ def design_metadata(design: Design | None) -> dict:
 
 
 def write_trajectory(path, trajectory: Trajectory, *, design: Design | None = None,
-                     motor: bool = False, metadata: dict | None = None) -> Path:
+                     motor: bool = False, metadata: dict | None = None,
+                     extra: dict[str, Any] | None = None) -> Path:
     """Write ``trajectory`` to ``path`` in this format, atomically; return the path.
 
     Parameters
@@ -460,6 +461,10 @@ def write_trajectory(path, trajectory: Trajectory, *, design: Design | None = No
     metadata : dict, optional
         More metadata (``limits``, ``command``...), JSON values; overrides the trajectory's.
         ``format``, ``generator`` and ``rate_hz`` (when uniform) are always set.
+    extra : dict of name -> (N,) array, optional
+        More columns after the trajectory's (e.g. the tool tip ``x_m, y_m, z_m`` of a
+        simulation), in their order; readers ignore them. A name must not be a trajectory
+        column.
 
     Raises
     ------
@@ -491,6 +496,13 @@ def write_trajectory(path, trajectory: Trajectory, *, design: Design | None = No
         for f in fields(MotorSide):
             header += column_names(f"motor.{f.name}")
             blocks.append(np.asarray(getattr(traj.motor, f.name), dtype=float))
+    for name, values in (extra or {}).items():
+        column = np.asarray(values, dtype=float)
+        if name in header or column.shape != traj.t.shape:
+            raise InvalidInputError(f"{path}: extra column {name!r} of shape {column.shape}: "
+                                    f"expected a new name and shape {traj.t.shape}")
+        header.append(name)
+        blocks.append(column[:, None])
     data = np.hstack(blocks)
     if not np.all(np.isfinite(data)):
         r, c = np.argwhere(~np.isfinite(data))[0]

@@ -247,6 +247,22 @@ def test_write_is_atomic_and_rejects_non_finite(tmp_path):
         Trajectory(np.arange(3.0), np.zeros((3, 5)), np.zeros((3, 4)))
 
 
+def test_extra_columns_follow_and_are_ignored_by_readers(tmp_path):
+    traj = _trajectory()
+    tip = np.linspace(-1.0, 1.0, 7)
+    path = write_trajectory(tmp_path / "a.csv", traj, extra={"x_m": tip, "z_m": 2 * tip})
+    header = next(line for line in path.read_text().splitlines() if not line.startswith("#"))
+    assert header.split(",")[-2:] == ["x_m", "z_m"]
+    back = read_trajectory(path, need=("q", "qd", "qdd", "tau"))
+    for name, value in _arrays(traj).items():
+        if value is not None:
+            np.testing.assert_array_equal(_arrays(back)[name], value)
+    for bad in ({"theta1_rad": tip}, {"x_m": tip[:3]}):
+        with pytest.raises(InvalidInputError, match="extra column"):
+            write_trajectory(tmp_path / "b.csv", traj, extra=bad)
+    assert not (tmp_path / "b.csv").exists()
+
+
 def test_joint_names_are_the_kinematics_ones():
     from hybrid5.kinematics import design
 

@@ -7,7 +7,6 @@ options over it, validates every output path before the run and writes the resul
 
 from __future__ import annotations
 
-import tempfile
 import tomllib
 from pathlib import Path
 from typing import Annotated, Any
@@ -15,8 +14,7 @@ from typing import Annotated, Any
 import numpy as np
 import typer
 
-from hybrid5.kinematics import InvalidInputError
-from hybrid5.kinematics.files import save_figure, write_text
+from hybrid5.kinematics.files import save_figure
 from hybrid5.optim.status import SolverError
 
 from . import app
@@ -215,24 +213,15 @@ def run_simulate(*, infile: Path, out: Path, design: str, config: Path | None,
 
 def write_simulation(path: Path, result, *, command: str) -> Path:
     """The run as a trajectory file (:func:`~hybrid5.studies.trajectory_file.write_trajectory`:
-    ``t_s``, the joints and rates, the commanded torques ``tau1_Nm..``) with the tool-tip
-    columns ``x_m, y_m, z_m`` appended, atomically."""
+    ``t_s``, the joints and rates, the commanded torques ``tau1_Nm..``, then the tool-tip
+    columns ``x_m, y_m, z_m``), atomically."""
     from hybrid5.studies.trajectory_file import Trajectory, write_trajectory
 
     ds = result.dataset
     trajectory = Trajectory(ds["time"].values, ds["q"].values, qd=ds["qd"].values,
                             tau=ds["tau"].values)
     tip = ds["tip"].values
-    with tempfile.TemporaryDirectory() as tmp:
-        meta = {"command": command, "design": ds.attrs["design"],
-                "design_digest": ds.attrs["design_digest"], "simulation": result.tracking.law}
-        base = write_trajectory(Path(tmp) / "sim.csv", trajectory, metadata=meta)
-        lines = base.read_text(encoding="utf-8").splitlines()
-    header = next(i for i, line in enumerate(lines) if not line.startswith("#"))
-    if len(lines) - header - 1 != tip.shape[0]:
-        raise InvalidInputError(f"{path}: {len(lines) - header - 1} rows written for "
-                                f"{tip.shape[0]} samples")
-    lines[header] += "," + ",".join(TIP_COLUMNS)
-    for k, row in enumerate(tip.tolist()):
-        lines[header + 1 + k] += "," + ",".join(repr(v) for v in row)
-    return write_text(path, "\n".join(lines) + "\n")
+    meta = {"command": command, "design": ds.attrs["design"],
+            "design_digest": ds.attrs["design_digest"], "simulation": result.tracking.law}
+    return write_trajectory(path, trajectory, metadata=meta,
+                            extra=dict(zip(TIP_COLUMNS, tip.T, strict=True)))
