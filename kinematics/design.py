@@ -1,7 +1,8 @@
 """Robot designs: geometry, joint limits, body model and drives, loaded from validated TOML.
 
 A design file has four tables, ``[geometry]``, ``[limits]``, ``[body]`` and ``[drives]``, plus a
-top-level ``name``. Every key is required, no other key is accepted, and every value is checked
+top-level ``name`` (and an optional ``[stiffness]`` table, :mod:`.stiffness_params`, whose keys
+have defaults). Every key of the four is required, no other key is accepted, and every value is checked
 (finite, positive where a length or mass, ranges with min < max, a reachable workspace). The
 shipped designs live in ``hybrid5/kinematics/designs``; ``Design.load("wu2017")`` reads one by
 name, ``Design.load(path)`` reads any file.
@@ -21,6 +22,7 @@ import numpy as np
 
 from .errors import DesignError
 from .files import write_text
+from .stiffness_params import StiffnessParameters
 
 N_JOINTS = 5
 
@@ -237,6 +239,8 @@ class Design:
     limits: JointLimits
     body: Body
     drives: Drives
+    #: The optional ``[stiffness]`` table (None when the file has none: the defaults apply).
+    stiffness: StiffnessParameters | None = None
 
     _TABLES: ClassVar[dict[str, type]] = {
         "geometry": Geometry, "limits": JointLimits, "body": Body, "drives": Drives,
@@ -249,7 +253,7 @@ class Design:
         """Build and validate a design from a nested dictionary (the TOML's structure)."""
         if not isinstance(data, dict):
             raise DesignError(f"{source}: a design must be a table, got {type(data).__name__}")
-        allowed = {"name", *cls._TABLES}
+        allowed = {"name", "stiffness", *cls._TABLES}
         unknown = sorted(set(data) - allowed)
         if unknown:
             raise DesignError(f"{source}: unknown key(s) {unknown}; allowed are {sorted(allowed)}")
@@ -261,6 +265,8 @@ class Design:
             raise DesignError(f"{source}: name = {name!r}: expected a non-empty string")
         try:
             parts = {key: table.from_dict(data[key]) for key, table in cls._TABLES.items()}
+            if "stiffness" in data:
+                parts["stiffness"] = StiffnessParameters.from_dict(data["stiffness"])
         except DesignError as err:
             raise DesignError(f"{source}: {err}") from None
         design = cls(name=name, **parts)
@@ -338,6 +344,8 @@ class Design:
             out[key] = asdict(getattr(self, key))
         out["drives"] = {k: [float(v) for v in getattr(self.drives, k)]
                          for k in _DRIVE_KEYS + _DRIVE_OPTIONAL if getattr(self.drives, k) is not None}
+        if self.stiffness is not None:
+            out["stiffness"] = self.stiffness.to_dict()
         return out
 
     def to_toml(self) -> str:
@@ -345,7 +353,7 @@ class Design:
         data = self.to_dict()
         lines = ["# hybrid5 design, SI units (m, rad, kg, kg*m^2, N*m, rad/s)",
                  f"name = {_toml_string(data['name'])}"]
-        for table in ("geometry", "limits", "body", "drives"):
+        for table in [t for t in ("geometry", "limits", "body", "drives", "stiffness") if t in data]:
             lines += ["", f"[{table}]"]
             for key, value in data[table].items():
                 text = ("[" + ", ".join(repr(float(v)) for v in value) + "]"
