@@ -55,6 +55,7 @@ from hybrid5.kinematics.derivatives import chain_derivatives
 from hybrid5.kinematics.design import Design
 from hybrid5.kinematics.dynamics import DESIGN_PATH_VALUES, design_path_coefficients
 from hybrid5.kinematics.robot import reachability_margins
+from hybrid5.kinematics.stiffness import design_frequency_function
 
 from ..limits import JointSpeedLimit, JointTorqueLimit, PathPoint
 from .space import PrescribedCylinder
@@ -69,6 +70,8 @@ __all__ = [
     "cycle_coefficient_function",
     "cycle_row_function",
     "cycle_rows",
+    "frequency_block",
+    "frequency_point_function",
     "kinematic_block",
     "nlp_point_functions",
     "one_sided_samples",
@@ -197,6 +200,37 @@ def kinematic_block(workspace: PrescribedCylinder, level: int, values: Mapping[s
     lbg = [MARGIN_SAFETY] * n_rows + [OFFSET_CLEARANCE] * 2
     ubg = [math.inf] * (n_rows + 2)
     return ca.vertcat(ca.vec(margins), ca.vec(coefficients), *extra), lbg, ubg
+
+
+def frequency_point_function(design: Design, f_min: float) -> ca.Function:
+    r"""``(pose (5), design (5) = (R-r, L1, L2, L3, gear)) -> rows (5)``, all >= 0 iff the first
+    natural frequency at the tool pose is :math:`f_1 \ge f_\min` (Hz).
+
+    The joints come from the closed-form IK on the symbolic geometry (:func:`_ik_on_geometry`),
+    the rows from :func:`hybrid5.kinematics.stiffness.design_frequency_function` (the
+    characteristic-polynomial coefficients of :math:`D(K_q - (2\pi f_\min)^2 M)D`), with the
+    design's ``[stiffness]`` table (or its defaults).
+    """
+    pose, x = ca.SX.sym("pose", 5), ca.SX.sym("design", len(DESIGN_PATH_VALUES))
+    values = dict(zip(("R-r", "L1", "L2", "L3"), (x[i] for i in range(4)), strict=True))
+    _, solved = _ik_on_geometry((pose[0], pose[1], pose[2]), pose[3], values, design)
+    q = ca.vertcat(*(s[0] for s in solved), pose[3], pose[4])
+    rows = design_frequency_function(design, f_min)(q, x)
+    return ca.Function("frequency_rows", [pose, x], [rows], ["pose", "design"], ["rows"])
+
+
+def frequency_block(poses: np.ndarray, values: Mapping[str, Any], design: Design,
+                    f_min: float) -> tuple[Any, list[float], list[float]]:
+    r"""The rows of :func:`frequency_point_function` at tool poses ``(N, 5)`` for (symbolic)
+    design values, with their bounds (>= 0): the constraint :math:`f_1 \ge f_\min` for a
+    synthesis NLP. ``values`` holds ``R-r, L1, L2, L3`` and optionally ``gear``.
+    """
+    gear = values.get("gear", float(design.drives.gear_ratio[0]))
+    x = ca.vertcat(values["R-r"], values["L1"], values["L2"], values["L3"], gear)
+    n = poses.shape[0]
+    rows = frequency_point_function(design, f_min).map(n)(np.asarray(poses, dtype=float).T,
+                                                         ca.repmat(x, 1, n))
+    return ca.vec(rows), [0.0] * (5 * n), [math.inf] * (5 * n)
 
 
 # --- cycle rows ------------------------------------------------------------------------------------

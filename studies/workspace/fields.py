@@ -30,6 +30,15 @@ At a tool-tip position :math:`P = (x, y, z)` with the wrist at the map's fixed
     negative where the robot cannot hold itself;
     :func:`hybrid5.kinematics.capability.torque_margin`).
 
+Optional fields (``WorkspaceConfig.stiffness``), from :class:`hybrid5.kinematics.stiffness.Stiffness`
+with the design's ``[stiffness]`` table:
+
+``first_frequency``
+    the first natural frequency :math:`f_1` (Hz) of the rigid bodies on the elastic elements,
+    :math:`K_q v = (2\pi f)^2 M v`.
+``min_stiffness``
+    the smallest eigenvalue of the tool tip's translational stiffness under a pure force (N/m).
+
 Unreachable nodes get NaN in every float field.
 """
 
@@ -39,6 +48,7 @@ import numpy as np
 
 from hybrid5.kinematics import AccelerationCapability, Design, Reason, Robot
 from hybrid5.kinematics.capability import acceleration_capability, torque_margin
+from hybrid5.kinematics.stiffness import Stiffness
 
 from .grid import DEFAULT_SWING_STEP, DEFAULT_SWING_TOL
 
@@ -47,6 +57,8 @@ from .grid import DEFAULT_SWING_STEP, DEFAULT_SWING_TOL
 FIELDS = ("reachable", "reason", "inverse_condition", "accel_capability", "swing_min",
           "swing_max", "torque_margin")
 _FLOAT_FIELDS = FIELDS[2:]
+#: Optional float fields, computed with ``stiffness=True``.
+STIFFNESS_FIELDS = ("first_frequency", "min_stiffness")
 
 #: netCDF attributes (``long_name``, ``units``, CF flags) of each variable.
 VARIABLE_ATTRS = {
@@ -67,6 +79,10 @@ VARIABLE_ATTRS = {
                                "held", "units": "rad"},
     "torque_margin": {"long_name": "static torque margin min_j (tau_max_j - |g_j|) / tau_max_j",
                       "units": "1"},
+    "first_frequency": {"long_name": "first natural frequency of the compliant structure",
+                        "units": "Hz"},
+    "min_stiffness": {"long_name": "smallest translational stiffness of the tool tip under a "
+                                   "pure force", "units": "N m-1"},
 }
 
 
@@ -100,6 +116,7 @@ class PointEvaluator:
         self.design = design
         self.capability = AccelerationCapability(self.robot, jit=jit)
         self.peak_torque = self.capability.peak_torque
+        self._stiffness: Stiffness | None = None
 
     def gravity_and_coupling(self, joints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``g(q)`` (N, 5) in N·m and ``K = M[:, :3] J_p^-1`` (N, 5, 3) in N·m/(m/s²).
@@ -111,21 +128,22 @@ class PointEvaluator:
 
     def fields(self, tips: np.ndarray, alpha: float, beta: float, *,
                swing_step: float = DEFAULT_SWING_STEP,
-               swing_tol: float = DEFAULT_SWING_TOL) -> dict[str, np.ndarray]:
+               swing_tol: float = DEFAULT_SWING_TOL,
+               stiffness: bool = False) -> dict[str, np.ndarray]:
         """Every field of the map at tool tips ``(N, 3)`` (m) with the wrist at ``(alpha, beta)``.
 
         Returns
         -------
         dict of (N,) arrays
-            The :data:`FIELDS`: ``reachable`` (bool), ``reason`` (int8), and float fields in SI
-            units, NaN where unreachable.
+            The :data:`FIELDS` (and :data:`STIFFNESS_FIELDS` with ``stiffness``): ``reachable``
+            (bool), ``reason`` (int8), and float fields in SI units, NaN where unreachable.
         """
         n = tips.shape[0]
         poses = np.column_stack([tips, np.full(n, alpha), np.full(n, beta)])
         verdict = self.robot.reachability(poses)
         ok = verdict.reachable
         out = {"reachable": ok, "reason": verdict.reason.astype(np.int8)}
-        for name in _FLOAT_FIELDS:
+        for name in _FLOAT_FIELDS + (STIFFNESS_FIELDS if stiffness else ()):
             out[name] = np.full(n, np.nan)
         if not ok.any():
             return out
@@ -137,6 +155,12 @@ class PointEvaluator:
         lo, hi = swing_range(self.robot, tips[ok], alpha, beta, step=swing_step, tol=swing_tol)
         out["swing_min"][ok] = lo
         out["swing_max"][ok] = hi
+        if stiffness:
+            if self._stiffness is None:
+                self._stiffness = Stiffness(self.robot)
+            out["first_frequency"][ok] = self._stiffness.frequencies(joints)[:, 0]
+            out["min_stiffness"][ok] = np.linalg.eigvalsh(
+                self._stiffness.translational(joints))[:, 0]
         return out
 
 

@@ -121,6 +121,9 @@ class WorkspaceConfig:
         Coarse march step and bisection tolerance of the swing range (rad).
     chunk_size : int
         Nodes per Dask chunk.
+    stiffness : bool
+        Also map the first natural frequency and the smallest tool stiffness
+        (:data:`~.fields.STIFFNESS_FIELDS`).
     """
 
     alpha: float
@@ -129,12 +132,13 @@ class WorkspaceConfig:
     swing_step: float = DEFAULT_SWING_STEP
     swing_tol: float = DEFAULT_SWING_TOL
     chunk_size: int = DEFAULT_CHUNK_SIZE
+    stiffness: bool = False
 
     @classmethod
     def make(cls, robot: Robot, *, alpha: float = 0.0, beta: float = 0.0,
              resolution: float = DEFAULT_RESOLUTION, lower=None, upper=None,
              swing_step: float = DEFAULT_SWING_STEP, swing_tol: float = DEFAULT_SWING_TOL,
-             chunk_size: int = DEFAULT_CHUNK_SIZE) -> WorkspaceConfig:
+             chunk_size: int = DEFAULT_CHUNK_SIZE, stiffness: bool = False) -> WorkspaceConfig:
         """Validate the options; without ``lower``/``upper`` use :func:`default_bounds`.
 
         Raises
@@ -160,6 +164,8 @@ class WorkspaceConfig:
                                     f"swing_step = {step!r} rad")
         if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
             raise InvalidInputError(f"chunk_size = {chunk_size!r}: must be an integer >= 1")
+        if not isinstance(stiffness, bool):
+            raise InvalidInputError(f"stiffness = {stiffness!r}: expected True or False")
         if (lower is None) != (upper is None):
             raise InvalidInputError("lower and upper: give both bounds or neither")
         if lower is None:
@@ -169,7 +175,7 @@ class WorkspaceConfig:
             grid = default_bounds(robot, a, b, res)
         else:
             grid = Grid.from_bounds(lower, upper, resolution)
-        return cls(a, b, grid, step, tol, chunk_size)
+        return cls(a, b, grid, step, tol, chunk_size, stiffness)
 
     @property
     def n_chunks(self) -> int:

@@ -19,7 +19,7 @@ from hybrid5.kinematics import Design, InvalidInputError
 from hybrid5.kinematics.files import atomic_path
 
 from .. import sweep
-from .fields import FIELDS, VARIABLE_ATTRS, PointEvaluator
+from .fields import FIELDS, STIFFNESS_FIELDS, VARIABLE_ATTRS, PointEvaluator
 from .grid import AXIS_NAMES, WorkspaceConfig
 
 
@@ -50,7 +50,7 @@ def _map_chunk(spec: _ChunkSpec) -> dict[str, np.ndarray]:
     cfg = spec.config
     tips = cfg.grid.points(spec.start, spec.stop)
     return evaluator.fields(tips, cfg.alpha, cfg.beta, swing_step=cfg.swing_step,
-                            swing_tol=cfg.swing_tol)
+                            swing_tol=cfg.swing_tol, stiffness=cfg.stiffness)
 
 
 def workspace_map(design: Design, config: WorkspaceConfig, *, workdir: str | Path | None = None,
@@ -76,7 +76,8 @@ def workspace_map(design: Design, config: WorkspaceConfig, *, workdir: str | Pat
     Returns
     -------
     xarray.Dataset
-        Coordinates ``x, y, z`` (m), the variables of :data:`FIELDS` with ``units`` and
+        Coordinates ``x, y, z`` (m), the variables of :data:`FIELDS` (and
+        :data:`~.fields.STIFFNESS_FIELDS` with ``config.stiffness``) with ``units`` and
         ``long_name``, and attributes ``design`` (name), ``design_toml`` (the design file's
         text), ``alpha``, ``beta`` (rad), ``resolution`` (m), ``swing_step``, ``swing_tol``
         (rad), ``hybrid5_version``.
@@ -93,11 +94,12 @@ def workspace_map(design: Design, config: WorkspaceConfig, *, workdir: str | Pat
     _, chunks = sweep.run_and_load(_map_chunk, specs, workdir, stamp=stamp, client=client,
                                    scheduler=scheduler, n_workers=n_workers, processes=processes,
                                    progress=progress, description="workspace", on_saved=on_saved)
+    names = FIELDS + (STIFFNESS_FIELDS if config.stiffness else ())
     data = {name: np.concatenate([c[name] for c in chunks]).reshape(grid.shape)
-            for name in FIELDS}
+            for name in names}
     x, y, z = grid.axes
     ds = xr.Dataset(
-        {name: (AXIS_NAMES, data[name], dict(VARIABLE_ATTRS[name])) for name in FIELDS},
+        {name: (AXIS_NAMES, data[name], dict(VARIABLE_ATTRS[name])) for name in names},
         coords={"x": ("x", x, {"units": "m", "long_name": "tool tip x"}),
                 "y": ("y", y, {"units": "m", "long_name": "tool tip y"}),
                 "z": ("z", z, {"units": "m", "long_name": "tool tip z"})},
