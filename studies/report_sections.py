@@ -24,6 +24,7 @@ from hybrid5.kinematics.dynamics import Dynamics
 from .report_base import Numbers, ReportConfig, Section, fmt, shared_dynamics
 from .report_base import table as markdown_table
 from .report_smoothness import section_smoothness
+from .report_stiffness import section_stiffness
 from .synthesis.cycle_results import CycleOptimum
 from .synthesis.results import StudyOptimum
 
@@ -579,6 +580,7 @@ SECTIONS: dict[str, Callable[[ReportConfig], Section]] = {
     "smoothness": section_smoothness,
     "simplified": section_simplified,
     "workspace": section_workspace,
+    "stiffness": section_stiffness,
     "cyclemap": section_cyclemap,
     "mintime": section_mintime,
     "synthesis": section_synthesis,
