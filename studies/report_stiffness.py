@@ -119,7 +119,7 @@ def section_stiffness(config: ReportConfig) -> Section:
         equilibrium_error=float(np.linalg.norm(exact - linear) / np.linalg.norm(linear)),
         mujoco_frequency_hz=run.frequency, mujoco_relative_error=run.relative_error)
     p = stiffness.params
-    rows = [[f"drive (theta1..3, alpha, beta)", ", ".join(f"{v:g}" for v in p.drive), "N·m/rad"],
+    rows = [["drive (theta1..3, alpha, beta)", ", ".join(f"{v:g}" for v in p.drive), "N·m/rad"],
             ["arm bending EI, in / out of plane", f"{p.arm_bending:g} / {p.arm_lateral_bending:g}",
              "N·m²"],
             ["forearm rod EA (two rods)", f"{p.forearm_axial:g}", "N"],
