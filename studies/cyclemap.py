@@ -228,5 +228,6 @@ def cycle_map(design: Design, config: CycleConfig, *, solver=topp_cycle_times,
         coords={"cx": ("cx", np.array(config.cx), {"units": "m", "long_name": "cycle centre x"}),
                 "cy": ("cy", np.array(config.cy), {"units": "m", "long_name": "cycle centre y"})},
         attrs={"title": f"hybrid5 cycle-time map of design {design.name!r}",
-               "design": design.name, "design_toml": toml, "cz": config.cz, "solver": name,
+               "design": design.name, "design_toml": toml, "cz": config.cz, "cz_units": "m",
+               "solver": name,
                "hybrid5_version": version("hybrid5")})

@@ -35,6 +35,7 @@ import xarray as xr
 from hybrid5.kinematics import Design, Robot
 from hybrid5.kinematics.dynamics import Dynamics
 from hybrid5.kinematics.errors import InvalidInputError
+from hybrid5.optim.plotstyle import legend_outside, plot_joint_curves
 
 #: The seed's experiment points (m, rad).
 SEED_P1 = (0.0, 0.0, -0.5, 0.0, 0.0)
@@ -367,40 +368,46 @@ def plot_paper(result: PaperResult):
     from matplotlib.figure import Figure
 
     seed, opt = result.seed_move, result.optimal_move
-    peak = float(Design.load(result.config.design).drives.motor_peak_torque[0])
-    names = [r"$\theta_1$", r"$\theta_2$", r"$\theta_3$", r"$\alpha$", r"$\beta$"]
+    # the seed's claim is a joint torque, so the figure is on the joint side, with the
+    # joint-side peak torques of the drive arms and of the wrist
+    peak = Design.load(result.config.design).drives.peak_torque
     figs = {}
-    fig = Figure(figsize=(11, 4.2), layout="constrained")
-    axes = fig.subplots(1, 2, sharey=False)
-    for ax, ds in zip(axes, (seed, opt), strict=True):
-        if ds is None:
-            continue
-        for j, n in enumerate(names):
-            ax.plot(ds["time"], ds["motor_torque"][:, j], label=n)
-        ax.set(xlabel="time (s)", ylabel="motor torque (N·m)", title=ds.attrs["description"])
-        ax.axhline(result.findings.seed_claim_torque_N_m, color="k", ls=":", lw=0.8,
-                   label="seed's 2 N·m")
-        for sign in (1, -1):
-            ax.axhline(sign * peak, color="k", ls="--", lw=0.8,
-                       label="drive-arm motor peak" if sign > 0 else None)
-        ax.grid(alpha=0.3)
-        ax.legend(ncol=4, fontsize=7)
-    figs["paper_torques"] = fig
-
-    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    fig = Figure(figsize=(12, 4.6), layout="constrained")
     axes = fig.subplots(1, 2, sharey=True)
     for ax, ds in zip(axes, (seed, opt), strict=True):
         if ds is None:
             continue
-        for j, n in enumerate(names):
-            ax.plot(ds["time"], np.degrees(ds["q"][:, j]), label=n)
-        ax.set(xlabel="time (s)", ylabel="joint angle (deg)", title=ds.attrs["description"])
+        plot_joint_curves(ax, ds["time"].values, ds["tau"].values)
+        ax.set(xlabel="time (s)", ylabel="joint torque, gear output side (N·m)")
+        ax.set_title(ds.attrs["description"], fontsize=10)
+        ax.axhline(result.findings.seed_claim_torque_N_m, color="k", ls=":", lw=1.0,
+                   label=f"seed's claim, {result.findings.seed_claim_torque_N_m:g} N·m (joint)")
+        for sign in (1, -1):
+            ax.axhline(sign * peak[0], color="k", ls="--", lw=0.8,
+                       label=f"drive-arm peak ±{peak[0]:.4g} N·m" if sign > 0 else None)
+            ax.axhline(sign * peak[3], color="tab:red", ls="--", lw=0.8,
+                       label=f"wrist peak ±{peak[3]:.4g} N·m" if sign > 0 else None)
+        ax.grid(alpha=0.3)
+    legend_outside(axes[1], where="right")
+    fig.suptitle("Joint torques of the seed's move (its Fig. 6, joint side) and of the "
+                 "time-optimal move")
+    figs["paper_torques"] = fig
+
+    fig = Figure(figsize=(12, 4.4), layout="constrained")
+    axes = fig.subplots(1, 2, sharey=True)
+    for ax, ds in zip(axes, (seed, opt), strict=True):
+        if ds is None:
+            continue
+        plot_joint_curves(ax, ds["time"].values, np.degrees(ds["q"].values))
+        ax.set(xlabel="time (s)", ylabel="joint angle (deg)")
+        ax.set_title(ds.attrs["description"], fontsize=10)
         ax.grid(alpha=0.3)
     if result.mujoco is not None:
         for j in range(5):
             axes[0].plot(result.mujoco["time"], np.degrees(result.mujoco["q"][:, j]), "k:", lw=1)
         axes[0].plot([], [], "k:", label="MuJoCo, driven by these torques")
-    axes[0].legend(ncol=3, fontsize=8)
+    legend_outside(axes[1], where="right", handles=axes[0].get_legend_handles_labels()[0])
+    fig.suptitle("Joint angles (the seed's Fig. 7)")
     figs["paper_angles"] = fig
 
     fig = Figure(figsize=(6, 4), layout="constrained")
@@ -411,7 +418,7 @@ def plot_paper(result: PaperResult):
     ax.axhline(result.findings.seed_claim_speed_m_s * 1e3, color="k", ls=":",
                label="seed's claim, 600 mm/s")
     ax.set(xlabel="time (s)", ylabel="tool-tip speed (mm/s)", title="tool speed (seed's Fig. 8)")
-    ax.legend(fontsize=8)
+    legend_outside(ax, where="below", ncol=1)
     ax.grid(alpha=0.3)
     figs["paper_speed"] = fig
 

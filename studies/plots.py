@@ -3,7 +3,8 @@
 Nothing here imports :mod:`matplotlib.pyplot` or shows a window: every helper draws on the axes
 it is given (or on a new ``Figure``) and returns them; :func:`save_workspace_plots` and
 :func:`save_cyclemap_plot` write PNG files, atomically
-(:func:`hybrid5.kinematics.files.save_figure`). Axes carry their units (m, rad, m/s², s).
+(:func:`hybrid5.kinematics.files.save_figure`). Axes carry their units (m, m/s², s; swing angles
+in degrees, as users read them). Legends stay off the data.
 """
 
 from __future__ import annotations
@@ -19,11 +20,15 @@ LABELS = {
     "inverse_condition": "inverse condition number 1/κ (-)",
     "accel_capability": "acceleration capability a_max (m/s²)",
     "torque_margin": "static torque margin (-)",
-    "swing_min": "swing range lower end (rad)",
-    "swing_max": "swing range upper end (rad)",
-    "swing_width": "swing range width (rad)",
+    "swing_min": "swing range lower end (deg)",
+    "swing_max": "swing range upper end (deg)",
+    "swing_width": "swing range width (deg)",
     "cycle_time": "standard cycle time (s)",
+    "first_frequency": "first natural frequency f1 (Hz)",
+    "min_stiffness": "smallest tool stiffness (N/m)",
 }
+#: Variables stored in rad and shown in degrees.
+DEGREE_VARIABLES = ("swing_min", "swing_max", "swing_width")
 SLICE_VARIABLES = ("inverse_condition", "accel_capability", "swing_width", "torque_margin")
 
 
@@ -34,9 +39,9 @@ def _figure(**kwargs):
 
 
 def _values(ds, name: str):
-    if name == "swing_width":
-        return ds["swing_max"] - ds["swing_min"]
-    return ds[name]
+    """A map variable as plotted: swing angles in degrees (:data:`DEGREE_VARIABLES`)."""
+    data = ds["swing_max"] - ds["swing_min"] if name == "swing_width" else ds[name]
+    return np.degrees(data) if name in DEGREE_VARIABLES else data
 
 
 def _nearest(ds, axis: str, value: float) -> float:
@@ -87,8 +92,8 @@ def slice_figure(ds, *, z: float | None = None, y: float | None = None,
     for ax, name in zip(axes, names, strict=True):
         plot_slice(ds, name, z=z, y=y, ax=ax)
     alpha, beta = ds.attrs.get("alpha", np.nan), ds.attrs.get("beta", np.nan)
-    fig.suptitle(f"workspace of {ds.attrs.get('design', '?')}, alpha = {alpha:.4g} rad, "
-                 f"beta = {beta:.4g} rad")
+    fig.suptitle(f"workspace of {ds.attrs.get('design', '?')}, alpha = {np.degrees(alpha):.4g}°, "
+                 f"beta = {np.degrees(beta):.4g}° (blank: unreachable; black line: its boundary)")
     return fig
 
 
@@ -98,7 +103,7 @@ def plot_region_3d(ds, mask: np.ndarray, *, summary=None, ax=None, max_points: i
 
     Draws the region's surface nodes (nodes with a neighbour outside), coloured by a_max, at
     most ``max_points`` of them (a seeded subsample), and the largest cylinder of ``summary``
-    as a wire frame. Returns the 3-D axes.
+    and box of ``summary`` as wire frames (crimson, black). Returns the 3-D axes.
     """
     if ax is None:
         ax = _figure(figsize=(7, 6), layout="constrained").add_subplot(projection="3d")
@@ -115,18 +120,35 @@ def plot_region_3d(ds, mask: np.ndarray, *, summary=None, ax=None, max_points: i
     acc = ds["accel_capability"].values[tuple(surface.T)]
     points = ax.scatter(x, y, z, c=acc, s=2, cmap="viridis", depthshade=False, alpha=0.35)
     ax.figure.colorbar(points, ax=ax, shrink=0.6, label=LABELS["accel_capability"])
+    parts = []
     if summary is not None and summary.cylinder is not None:
         cyl = summary.cylinder
         phi = np.linspace(0, 2 * np.pi, 60)
-        for zc in (cyl.z_min, cyl.z_max):
+        for k, zc in enumerate((cyl.z_min, cyl.z_max)):
             ax.plot(cyl.centre[0] + cyl.radius * np.cos(phi), cyl.centre[1] + cyl.radius * np.sin(phi),
-                    np.full_like(phi, zc), color="crimson", lw=1.5)
+                    np.full_like(phi, zc), color="crimson", lw=1.5,
+                    label="largest cylinder" if k == 0 else None)
         for p in phi[::10]:
             ax.plot([cyl.centre[0] + cyl.radius * np.cos(p)] * 2,
                     [cyl.centre[1] + cyl.radius * np.sin(p)] * 2, [cyl.z_min, cyl.z_max],
                     color="crimson", lw=1)
-        ax.set_title(f"largest cylinder: r = {cyl.radius:.3f} m, h = {cyl.height:.3f} m",
-                     fontsize=9)
+        parts.append(f"cylinder r = {cyl.radius:.3f} m, h = {cyl.height:.3f} m")
+    if summary is not None and summary.box is not None:
+        lo, hi = np.asarray(summary.box.lower), np.asarray(summary.box.upper)
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                            for z in (lo[2], hi[2])])
+        first = True
+        for i in range(8):
+            for j in range(i + 1, 8):
+                if np.count_nonzero(corners[i] != corners[j]) == 1:  # an edge
+                    ax.plot(*corners[[i, j]].T, color="k", lw=1.2,
+                            label="largest box" if first else None)
+                    first = False
+        size = summary.box.size
+        parts.append(f"box {size[0]:.3f} x {size[1]:.3f} x {size[2]:.3f} m")
+    if parts:
+        ax.set_title("largest " + "; ".join(parts), fontsize=9)
+        ax.legend(loc="upper left", fontsize="small")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
@@ -154,19 +176,39 @@ def save_workspace_plots(ds, folder: str | Path, *, summary=None, mask=None,
     return out
 
 
+#: How the cycle map shows the centres without a time: status code -> (colour, label).
+STATUS_STYLES = {1: ("0.85", "outside the workspace"), 2: ("tab:red", "infeasible (limits)"),
+                 3: ("k", "solver failed")}
+
+
 def plot_cycle_map(ds, ax=None):
-    """Heat map of the standard cycle time (s) over the cycle centres; blank where infeasible."""
+    """Heat map of the standard cycle time (s) over the cycle centres; the centres without a
+    time in the colours of :data:`STATUS_STYLES` (outside the workspace, infeasible, failed),
+    with a legend outside the map."""
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
     if ax is None:
-        ax = _figure(figsize=(6, 4.8), layout="constrained").add_subplot()
+        ax = _figure(figsize=(7.2, 4.8), layout="constrained").add_subplot()
+    cx, cy = ds["cx"].values, ds["cy"].values
+    status = ds["status"].transpose("cy", "cx").values
+    handles = []
+    for code, (colour, label) in STATUS_STYLES.items():
+        cells = np.ma.masked_where(status != code, np.ones(status.shape))
+        ax.pcolormesh(cx, cy, cells, shading="nearest", cmap=ListedColormap([colour]))
+        count = int(np.count_nonzero(status == code))
+        handles.append(Patch(facecolor=colour, edgecolor="0.5", label=f"{label} ({count})"))
     data = ds["cycle_time"].transpose("cy", "cx")
-    mesh = ax.pcolormesh(ds["cx"].values, ds["cy"].values, np.ma.masked_invalid(data.values),
-                         shading="nearest", cmap="magma_r")
+    mesh = ax.pcolormesh(cx, cy, np.ma.masked_invalid(data.values), shading="nearest",
+                         cmap="magma_r")
     ax.figure.colorbar(mesh, ax=ax, label=LABELS["cycle_time"])
     ax.set_xlabel("cycle centre x (m)")
     ax.set_ylabel("cycle centre y (m)")
     ax.set_aspect("equal")
     ax.set_title(f"{ds.attrs.get('design', '?')}: A->B->A time, centre z = "
                  f"{ds.attrs.get('cz', np.nan):.3f} m", fontsize=9)
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3,
+              fontsize="small", title="centres without a time")
     return ax
 
 

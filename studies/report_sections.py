@@ -154,6 +154,8 @@ def section_topp(config: ReportConfig) -> Section:
     plot_phase_plane(result, axes[0])
     plot_torques(result, axes[1])
     plot_tool_speed(result, axes[2])
+    fig.suptitle(f"Standard cycle A -> B, design {robot.design.name}: time-optimal motion "
+                 f"(TOPP-RA, {n} gridpoints)")
     names, counts = np.unique(np.asarray(result.binding), return_counts=True)
     binding = ", ".join(f"{nm} ({c})" for nm, c in sorted(zip(names, counts, strict=True),
                                                          key=lambda p: -p[1])[:4])
@@ -196,28 +198,22 @@ class SimplifiedNumbers(Numbers):
 
 
 def section_simplified(config: ReportConfig) -> Section:
-    from matplotlib.figure import Figure
-
-    from .simplified_dynamics import SimplifiedStudyConfig, run, summarize
+    from .simplified_dynamics import SimplifiedStudyConfig, plot_comparison, run, summarize
 
     ds = run(SimplifiedStudyConfig(design=config.design, samples=401 if config.quick else 1501))
     summary = summarize(ds)
-    fig = Figure(figsize=(8, 4), layout="constrained")
-    ax = fig.add_subplot()
-    for j, name in enumerate(ds["joint"].values[:3]):
-        line, = ax.plot(ds["time"], ds["tau_exact"][:, j], label=f"{name} exact")
-        ax.plot(ds["time"], ds["tau_simplified"][:, j], "--", color=line.get_color(),
-                label=f"{name} simplified")
-    ax.set(xlabel="time (s)", ylabel="joint torque (N·m)",
-           title="exact vs simplified dynamics, standard cycle A->B->A")
-    ax.legend(fontsize=7, ncol=3)
-    ax.grid(alpha=0.3)
+    peak = Design.load(config.design).drives.peak_torque
+    fig = plot_comparison(ds, peak)
+    over = float(np.abs(ds["tau_exact"].values[:, :3]).max() / peak[0])
     text = f"""\
 The usual simplification (forearm mass 2/3 at the elbow, 1/3 at the platform, forearm rotation
 neglected) against the exact model along the standard cycle with a smooth
 {summary.leg_duration_s:g} s-per-leg time law: peak-torque error per axis
 {fmt(summary.peak_error_percent)} % (theta1..beta), largest pointwise error
-{summary.largest_error_percent:.2f} % of the peak.
+{summary.largest_error_percent:.2f} % of the peak. The time law is fixed, not fitted to the
+drives: its torques reach {over:.2f} times the drive arms' joint-side peak torque
+({peak[0]:.4g} N·m, the red lines), so this motion is not feasible on `{config.design}`; it only
+compares the two models (the error panel).
 """
     return Section("simplified", "Simplified vs exact dynamics", text,
                    {"dynamics_simplified": fig}, {"dynamics_simplified": ds},
@@ -328,6 +324,7 @@ def section_mintime(config: ReportConfig) -> Section:
     axes = fig.subplots(1, 2)
     plot_tool_path(results["no roll"], axes[0])
     plot_torques(results["no roll"], axes[1])
+    fig.suptitle("Free-path minimum-time move A -> B, no roll, over the 25 mm obstacle")
     table = markdown_table(["move A -> B", "TOPP, straight line (ms)", "free path (ms)",
                     "TOPP, gate path (ms)", "free path, 25 mm obstacle (ms)", "gain over gate",
                     "MuJoCo tip error (um)"], rows)
@@ -508,8 +505,8 @@ def section_workspace(config: ReportConfig) -> Section:
     figures = {"workspace_slice_xz": slice_figure(ds, y=0.0),
                "workspace_slice_xy": slice_figure(ds, z=busiest_z(ds))}
     ax = plot_region_3d(ds, mask, summary=summary)
-    ax.figure.suptitle(f"torque-limited workspace: 1/kappa >= {summary.k_min:g}, "
-                       f"a_max >= {summary.a_req:.4g} m/s^2")
+    ax.figure.suptitle(f"torque-limited workspace: 1/κ >= {summary.k_min:g}, "
+                       f"a_max >= {summary.a_req:.4g} m/s²")
     figures["workspace_region_3d"] = ax.figure
     acc = ds["accel_capability"].values[ds["reachable"].values.astype(bool)]
     text = f"""\
@@ -522,7 +519,7 @@ Tool-tip grid every {resolution * 1e3:g} mm over the whole reachable workspace (
 
 Acceleration capability (radius of the ball of tool-tip accelerations reachable from rest
 within the peak torques, gravity included) from {np.nanmin(acc):.3g} to {np.nanmax(acc):.3g}
-m/s^2, median {np.nanmedian(acc):.3g} m/s^2.
+m/s², median {np.nanmedian(acc):.3g} m/s².
 """
     return Section("workspace", "Workspace map", text, figures, {"workspace_map": ds},
                    WorkspaceNumbers(resolution, summary))

@@ -160,3 +160,43 @@ def summarize(ds: xr.Dataset) -> SimplifiedSummary:
         leg_duration_s=float(ds.attrs["config_duration"]),
         peak_error_percent=tuple(float(v) for v in ds["peak_error_percent"].values),
         max_error_percent=tuple(float(v) for v in ds["max_error_percent"].values))
+
+
+def plot_comparison(ds: xr.Dataset, peak_torque):
+    """Two panels over time: the drive arms' torques, exact (shared joint styles) and simplified
+    (thin black dashes over them), with the joint-side peak torques ``peak_torque`` (5,) (N·m)
+    as limit lines; below, the error ``tau_simplified - tau_exact`` per joint (N·m). The study's
+    time law is fixed, not fitted to the limits, so torques above the lines are reported, not
+    planned. Returns the figure."""
+    from matplotlib.figure import Figure
+
+    from hybrid5.optim.plotstyle import JOINT_LABELS, legend_outside, plot_joint_curves
+
+    fig = Figure(figsize=(10, 6.4), layout="constrained")
+    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
+    t = ds["time"].values
+    exact, simple = ds["tau_exact"].values, ds["tau_simplified"].values
+    plot_joint_curves(top, t, exact, joints=range(3),
+                      label=lambda j: f"{JOINT_LABELS[j]} exact")
+    for j in range(3):
+        top.plot(t, simple[:, j], color="k", ls=(0, (2, 3)), lw=0.8,
+                 label="simplified (each joint)" if j == 0 else None)
+    limit = float(peak_torque[0])
+    for sign in (1.0, -1.0):
+        top.axhline(sign * limit, color="tab:red", ls="--", lw=1.0,
+                    label=f"drive-arm peak torque ±{limit:.4g} N·m" if sign > 0 else None)
+    over = np.abs(exact[:, :3]).max(axis=0) / limit
+    top.set(ylabel="joint torque (N·m)",
+            title=f"torques; this fixed time law is not limit-aware: the peaks reach "
+                  f"{over.max():.2f} x the limit ({JOINT_LABELS[int(np.argmax(over))]})")
+    top.grid(alpha=0.3)
+    legend_outside(top, where="right")
+    plot_joint_curves(bottom, t, simple - exact, joints=range(3))
+    bottom.axhline(0.0, color="0.5", lw=0.6)
+    bottom.set(xlabel="time (s)", ylabel="simplified - exact (N·m)",
+               title="error of the simplified model")
+    bottom.grid(alpha=0.3)
+    legend_outside(bottom, where="right")
+    fig.suptitle("Exact vs simplified dynamics on the standard cycle A->B->A "
+                 f"({float(ds.attrs['config_duration']):g} s per leg)")
+    return fig

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hybrid5.kinematics.design import JOINT_NAMES
-
+from ..plotstyle import legend_outside, plot_joint_curves
 from .result import MinTimeResult
 
 __all__ = ["plot_mintime_torques", "plot_tool_path"]
@@ -44,7 +43,8 @@ def plot_tool_path(result: MinTimeResult, ax=None, *, rate: float = 2000.0):
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("z (mm)")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.legend(fontsize="small")
+    ax.set_title("tool-tip path, side view (dots: the NLP's nodes)", fontsize=9)
+    legend_outside(ax, where="below")
     return ax
 
 
@@ -52,11 +52,12 @@ def plot_mintime_torques(result: MinTimeResult, ax=None, *, rate: float = 5000.0
     """Joint torques over time as fractions of their limits (±1 dashed)."""
     ax = _axes(ax)
     smp = result.sample(rate)
-    for j, name in enumerate(JOINT_NAMES):
-        ax.plot(smp.t * 1e3, smp.tau[:, j] / result.limits.joint_torque[j], label=name)
+    plot_joint_curves(ax, smp.t * 1e3, smp.tau / np.asarray(result.limits.joint_torque))
     for v in (-1.0, 1.0):
-        ax.axhline(v, color="tab:red", ls="--", lw=0.8)
+        ax.axhline(v, color="k", ls="--", lw=0.8)
     ax.set_xlabel("time t (ms)")
     ax.set_ylabel("joint torque / peak torque (-)")
-    ax.legend(ncol=5, fontsize="small", loc="lower center", bbox_to_anchor=(0.5, 1.0))
+    ax.set_ylim(-1.15, 1.15)
+    ax.set_title("joint torques (dashed: the limits)", fontsize=9)
+    legend_outside(ax, where="below", ncol=5)
     return ax

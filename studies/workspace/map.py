@@ -80,7 +80,7 @@ def workspace_map(design: Design, config: WorkspaceConfig, *, workdir: str | Pat
         :data:`~.fields.STIFFNESS_FIELDS` with ``config.stiffness``) with ``units`` and
         ``long_name``, and attributes ``design`` (name), ``design_toml`` (the design file's
         text), ``alpha``, ``beta`` (rad), ``resolution`` (m), ``swing_step``, ``swing_tol``
-        (rad), ``hybrid5_version``.
+        (rad), each number's unit in ``<name>_units``, ``hybrid5_version``.
     """
     if not isinstance(design, Design):
         raise InvalidInputError(f"design: expected a Design, got {type(design).__name__}")
@@ -107,6 +107,8 @@ def workspace_map(design: Design, config: WorkspaceConfig, *, workdir: str | Pat
                "design": design.name, "design_toml": toml,
                "alpha": config.alpha, "beta": config.beta, "resolution": grid.resolution,
                "swing_step": config.swing_step, "swing_tol": config.swing_tol,
+               "alpha_units": "rad", "beta_units": "rad", "resolution_units": "m",
+               "swing_step_units": "rad", "swing_tol_units": "rad",
                "hybrid5_version": version("hybrid5")})
     return ds
 

@@ -109,7 +109,8 @@ class WorkspaceSummary:
     box: InscribedBox | None
 
     def as_attrs(self) -> dict:
-        """Flat netCDF-ready attributes (NaN for a missing cylinder or box)."""
+        """Flat netCDF-ready attributes (NaN for a missing cylinder or box), each number with its
+        unit in ``<key>_units`` (:data:`SUMMARY_UNITS`)."""
         out = {"k_min": self.k_min, "a_req": self.a_req,
                "reachable_volume": self.reachable_volume, "static_volume": self.static_volume,
                "region_volume": self.region_volume, "gci": self.gci}
@@ -123,7 +124,17 @@ class WorkspaceSummary:
         out.update({"box_lower": np.array(box.lower if box else (math.nan,) * 3),
                     "box_upper": np.array(box.upper if box else (math.nan,) * 3),
                     "box_volume": box.volume if box else math.nan})
+        out.update({f"{key}_units": unit for key, unit in SUMMARY_UNITS.items()})
         return out
+
+
+#: Units (CF spelling) of the summary's netCDF attributes, written beside each as ``<key>_units``.
+SUMMARY_UNITS = {
+    "k_min": "1", "a_req": "m s-2", "reachable_volume": "m3", "static_volume": "m3",
+    "region_volume": "m3", "gci": "1", "cylinder_radius": "m", "cylinder_height": "m",
+    "cylinder_centre": "m", "cylinder_z_range": "m", "cylinder_volume": "m3", "box_lower": "m",
+    "box_upper": "m", "box_volume": "m3",
+}
 
 
 def region_mask_thresholds(k_min: float, a_req: float) -> tuple[float, float]:
