@@ -33,6 +33,7 @@ from hybrid5.kinematics.errors import finite_float
 from hybrid5.optim.jerk import topp_jerk
 from hybrid5.optim.limits import MotionLimits
 from hybrid5.optim.paths import CYCLE_CENTRE, JointPath, standard_cycle
+from hybrid5.optim.plotstyle import plot_joint_curves
 from hybrid5.optim.topp import topp
 
 __all__ = ["DEFAULT_DWELL", "DEFAULT_JERK_SCALES", "SmoothnessConfig", "SmoothnessRuns",
@@ -281,18 +282,14 @@ def plot_profiles(torque_only, jerk_limited, *, rate: float = 5000.0,
     """
     fig = _figure(11.0, 7.0)
     axes = fig.subplots(2, 2, sharex="col", sharey="row")
-    styles = ["-", "--", ":", "-.", (0, (1, 1))]
-    colours = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple"]
     linthresh = 1e3
     for col, (res, title) in enumerate(zip((torque_only, jerk_limited), titles, strict=True)):
         smp = res.sample(rate)
         limit = np.asarray(res.limits.joint_torque)
         by_differences = smp.qddd is None
         jerk = np.gradient(smp.qdd, smp.t, axis=0) if by_differences else smp.qddd
-        for j, name in enumerate(JOINT_NAMES):
-            axes[0, col].plot(1e3 * smp.t, smp.tau[:, j] / limit[j], ls=styles[j],
-                              color=colours[j], label=name)
-            axes[1, col].plot(1e3 * smp.t, jerk[:, j], ls=styles[j], color=colours[j], label=name)
+        plot_joint_curves(axes[0, col], 1e3 * smp.t, smp.tau / limit)
+        plot_joint_curves(axes[1, col], 1e3 * smp.t, jerk)
         for sign in (1.0, -1.0):
             axes[0, col].axhline(sign, color="k", lw=0.8, label="torque limit" if sign > 0 else None)
         if res.limits.joint_jerk is not None:

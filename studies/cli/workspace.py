@@ -72,6 +72,9 @@ def workspace(
     out: OutOption = Path("map.nc"),
     plots_dir: PlotsOption = None,
     quiet: QuietOption = False,
+    stiffness: Annotated[bool, typer.Option(
+        "--stiffness", help="Also map the first natural frequency (Hz) and the smallest tool "
+        "stiffness (N/m), from the design's [stiffness] table.")] = False,
 ) -> None:
     """Workspace map: reachability, conditioning, a_max, swing range and torque margin.
 
@@ -87,7 +90,7 @@ def workspace(
         workdir = _prepare_output(out)
         _check_scheduler(scheduler)
         config = ws.WorkspaceConfig.make(robot, alpha=alpha * scale, beta=beta * scale,
-                                         resolution=resolution)
+                                         resolution=resolution, stiffness=stiffness)
         ws.region_mask_thresholds(k_min, a_req)
         g = config.grid
         typer.echo(f"grid {g.shape[0]} x {g.shape[1]} x {g.shape[2]} = {g.size} nodes, "
