@@ -178,7 +178,7 @@ def save_workspace_plots(ds, folder: str | Path, *, summary=None, mask=None,
 
 #: How the cycle map shows the centres without a time: status code -> (colour, label).
 STATUS_STYLES = {1: ("0.85", "outside the workspace"), 2: ("tab:red", "infeasible (limits)"),
-                 3: ("k", "solver failed")}
+                 3: ("deepskyblue", "solver failed")}
 
 
 def plot_cycle_map(ds, ax=None):

@@ -172,3 +172,17 @@ def test_workspace_map_stiffness_fields(design, robot):
     f1 = Stiffness(robot).frequencies(robot.ik(poses))[:, 0]
     assert np.allclose(ds["first_frequency"].values[ok], f1, rtol=1e-12)
     assert np.all(ds["min_stiffness"].values[ok] > 0)
+
+
+def test_report_section_writes_its_figure_and_numbers(tmp_path):
+    import json
+
+    from hybrid5.studies.report import ReportConfig, run_report, write_report
+
+    write_report(run_report(ReportConfig(quick=True), only=("stiffness",)), tmp_path)
+    assert (tmp_path / "stiffness_slice.png").stat().st_size > 10_000
+    numbers = json.loads((tmp_path / "summary.json").read_text())["sections"]["stiffness"][
+        "numbers"]
+    assert numbers["equilibrium_error"] < 1e-6
+    assert abs(numbers["mujoco_relative_error"]) < 0.05
+    assert numbers["min_frequency_hz"] <= numbers["centre_frequencies_hz"][0]
