@@ -19,7 +19,8 @@ def test_joint_styles_tell_every_joint_apart():
     styles = [joint_style(j) for j in range(5)]
     assert len({s["color"] for s in styles}) == 5
     # theta2 and theta3 coincide on symmetric moves: wide under, dashed over
-    assert styles[1]["lw"] > 2 * styles[2]["lw"] and styles[2]["ls"] != "-"
+    assert styles[1]["lw"] > 2 * styles[2]["lw"]
+    assert styles[2]["ls"] != "-"
     assert styles[1]["zorder"] < styles[2]["zorder"]
     with pytest.raises(ValueError, match="joint index 5"):
         joint_style(5)
@@ -31,7 +32,7 @@ def test_legend_outside_leaves_the_axes():
     fig = Figure(layout="constrained")
     ax = fig.add_subplot()
     lines = plot_joint_curves(ax, np.arange(3.0), np.zeros((3, 5)))
-    assert [line.get_label() for line in lines][0] == "$\\theta_1$"
+    assert lines[0].get_label() == "$\\theta_1$"
     for where in ("right", "above", "below"):
         legend = legend_outside(ax, where=where)
         x, y = legend.get_bbox_to_anchor().transformed(ax.transAxes.inverted()).p0
