@@ -54,7 +54,7 @@ import numpy as np
 
 from . import delta, wrist
 from .design import JOINT_NAMES
-from .dynamics import body_values, energies
+from .dynamics import body_values, compile_function, energies
 from .errors import Hybrid5Error, InvalidInputError
 from .robot import Robot, as_rows
 from .stiffness_params import StiffnessParameters
@@ -222,6 +222,9 @@ class Stiffness:
     robot : Robot
     params : StiffnessParameters, optional
         Defaults to the design's ``[stiffness]`` table, else :meth:`StiffnessParameters.default`.
+    jit : bool
+        Compile the function with the system C compiler (:func:`.dynamics.compile_function`,
+        about 2 s once; same values, about 10 times faster on large batches such as maps).
 
     Notes
     -----
@@ -229,7 +232,8 @@ class Stiffness:
     ``strict=True``) and returns the matching shape. The CasADi function is built once.
     """
 
-    def __init__(self, robot: Robot, params: StiffnessParameters | None = None):
+    def __init__(self, robot: Robot, params: StiffnessParameters | None = None, *,
+                 jit: bool = False):
         if not isinstance(robot, Robot):
             raise InvalidInputError(f"robot: expected a Robot, got {type(robot).__name__}")
         self.robot = robot
@@ -243,6 +247,7 @@ class Stiffness:
         #: ``q -> (K_X, K_q, M, J_e)`` (CasADi), see :func:`stiffness_expressions`.
         self.symbolic = ca.Function("stiffness", [q], [k_x, k_q, mass, jac_e],
                                     ["q"], ["K_X", "K_q", "M", "J_e"])
+        self._function = compile_function(self.symbolic, jit)
 
     def __repr__(self) -> str:
         return f"Stiffness(design={self.robot.design.name!r})"
@@ -250,7 +255,7 @@ class Stiffness:
     def _evaluate(self, q):
         rows, single = as_rows(q, 5, "joints", JOINT_NAMES)
         self.robot.fk(rows, strict=True)
-        out = self.symbolic.map(rows.shape[0])(rows.T)
+        out = self._function.map(rows.shape[0])(rows.T)
         mats = [np.asarray(o).reshape(o.shape[0], rows.shape[0], o.shape[1] // rows.shape[0])
                 .transpose(1, 0, 2) for o in out]
         return mats, single

@@ -186,3 +186,9 @@ def test_report_section_writes_its_figure_and_numbers(tmp_path):
     assert numbers["equilibrium_error"] < 1e-6
     assert abs(numbers["mujoco_relative_error"]) < 0.05
     assert numbers["min_frequency_hz"] <= numbers["centre_frequencies_hz"][0]
+
+
+def test_compiled_function_gives_the_same_values(robot, stiffness, joints):
+    compiled = Stiffness(robot, jit=True)
+    np.testing.assert_allclose(compiled.frequencies(joints), stiffness.frequencies(joints),
+                               rtol=1e-12)

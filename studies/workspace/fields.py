@@ -93,8 +93,9 @@ class PointEvaluator:
     ----------
     design : Design
     jit : bool
-        Compile the gravity and coupling function with the system C compiler (CasADi JIT,
-        about a second, once per object; same values).
+        Compile the gravity and coupling function (and, for the stiffness fields, the stiffness
+        function) with the system C compiler (CasADi JIT, about a second each, once per object;
+        same values).
 
     Attributes
     ----------
@@ -117,6 +118,7 @@ class PointEvaluator:
         self.capability = AccelerationCapability(self.robot, jit=jit)
         self.peak_torque = self.capability.peak_torque
         self._stiffness: Stiffness | None = None
+        self._jit = jit
 
     def gravity_and_coupling(self, joints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``g(q)`` (N, 5) in N·m and ``K = M[:, :3] J_p^-1`` (N, 5, 3) in N·m/(m/s²).
@@ -157,7 +159,7 @@ class PointEvaluator:
         out["swing_max"][ok] = hi
         if stiffness:
             if self._stiffness is None:
-                self._stiffness = Stiffness(self.robot)
+                self._stiffness = Stiffness(self.robot, jit=self._jit)
             out["first_frequency"][ok] = self._stiffness.frequencies(joints)[:, 0]
             out["min_stiffness"][ok] = np.linalg.eigvalsh(
                 self._stiffness.translational(joints))[:, 0]
