@@ -192,3 +192,36 @@ def test_compiled_function_gives_the_same_values(robot, stiffness, joints):
     compiled = Stiffness(robot, jit=True)
     np.testing.assert_allclose(compiled.frequencies(joints), stiffness.frequencies(joints),
                                rtol=1e-12)
+
+
+def test_kinematic_problem_validates_min_frequency(design):
+    from hybrid5.kinematics import InvalidInputError
+    from hybrid5.optim import synthesis as sy
+
+    cylinder = sy.PrescribedCylinder(0.3, 0.2, -0.70)
+    assert sy.KinematicProblem(design, cylinder, min_frequency=20).as_dict()["min_frequency"] == 20
+    for bad in (0.0, -3.0, math.nan):
+        with pytest.raises(InvalidInputError, match="min_frequency"):
+            sy.KinematicProblem(design, cylinder, min_frequency=bad)
+
+
+@pytest.mark.slow
+def test_synthesis_imposes_the_first_frequency(design):
+    """Kinematic synthesis (shortest L1 + L2) without and with f1 >= 1.05 x the unconstrained
+    optimum's lowest f1: the constraint binds, the numpy recheck holds, the arms grow."""
+    from hybrid5.optim import synthesis as sy
+
+    cylinder = sy.PrescribedCylinder(0.3, 0.2, -0.70)
+    poses = cylinder.samples(1)
+
+    def lowest(result):
+        robot = Robot(result.design)
+        return Stiffness(robot).frequencies(robot.ik(poses))[:, 0].min()
+
+    free = sy.solve_kinematic(sy.KinematicProblem(design, cylinder, vary="R-r,L1,L2"))
+    f_min = 1.05 * lowest(free)
+    bound = sy.solve_kinematic(sy.KinematicProblem(design, cylinder, vary="R-r,L1,L2",
+                                                   min_frequency=f_min))
+    assert lowest(bound) >= f_min * (1 - 1e-6)
+    assert lowest(bound) <= f_min * (1 + 1e-3)  # active
+    assert bound.objective > free.objective

@@ -21,6 +21,7 @@ import numpy as np
 from hybrid5.kinematics.design import Design
 from hybrid5.kinematics.errors import DesignError, InvalidInputError
 from hybrid5.kinematics.robot import Robot
+from hybrid5.kinematics.stiffness import Stiffness
 
 from ..status import (
     InfeasibleError,
@@ -31,8 +32,15 @@ from ..status import (
     check_status,
     from_ipopt,
 )
-from .constraints import kinematic_block, point_function, symmetric_samples
-from .judge import evaluate, evaluate_values, margin_summary, n_unassembled, point_values
+from .constraints import frequency_block, kinematic_block, point_function, symmetric_samples
+from .judge import (
+    FEASIBILITY_TOL,
+    evaluate,
+    evaluate_values,
+    margin_summary,
+    n_unassembled,
+    point_values,
+)
 from .problems import KinematicProblem
 from .space import design_with, latin_hypercube
 
@@ -280,6 +288,14 @@ class SynthesisNLP:
         if not ev.feasible:
             raise InfeasibleError(f"{message}, but its design fails the numpy check on the NLP "
                                   f"samples: {ev.worst}")
+        f_min = getattr(problem, "min_frequency", None)
+        if f_min is not None:
+            robot = Robot(design)
+            f1 = Stiffness(robot).frequencies(robot.ik(self.poses))[:, 0]
+            if f1.min() < f_min * (1.0 - FEASIBILITY_TOL):
+                raise InfeasibleError(f"{message}, but its design's first natural frequency "
+                                      f"{f1.min():.6g} Hz is below min_frequency = {f_min:g} Hz "
+                                      f"at a sample")
         min_margin = margin_summary(point_values(self.point, design, self.poses))
         return values, design, ev, min_margin, _active(problem, values, min_margin,
                                                        ev.min_condition)
@@ -295,7 +311,10 @@ class KinematicNLP(SynthesisNLP):
     coefficients on every sample): arm 1's 4 reachability margins >= 0 on the half turn, the 6
     characteristic-polynomial coefficients >= 0 on the 60° wedge; plus
     ``R - r + L1 cos(theta) >= OFFSET_CLEARANCE`` at both drive limits (what ``Design``
-    requires) and, for the conditioning objective, ``L1 + L2 = total_length``.
+    requires), for the conditioning objective, ``L1 + L2 = total_length`` and, with
+    ``problem.min_frequency``, the rows of :func:`~.constraints.frequency_block` (first natural
+    frequency >= ``min_frequency``) on every sample, rechecked with numpy
+    (:class:`hybrid5.kinematics.stiffness.Stiffness`) on the solution.
     """
 
     def __init__(self, problem: KinematicProblem, *, level: int = 1):
@@ -315,6 +334,11 @@ class KinematicNLP(SynthesisNLP):
         else:
             objective = values["L1"] + values["L2"]
             w = ca.vertcat(x, u)
+        if problem.min_frequency is not None:
+            rows, lo, hi = frequency_block(self.poses, values, problem.design,
+                                           problem.min_frequency)
+            extra.append(rows)
+            lbg, ubg = [*lbg, *lo], [*ubg, *hi]
         g = ca.vertcat(g, *extra)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         self.lbw = np.concatenate([dv.lower, np.full(n, 1e-6), [0.0] if conditioning else []])

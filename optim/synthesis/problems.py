@@ -106,6 +106,9 @@ class KinematicProblem(_ProblemBase):
     objective : {"length", "conditioning"}
     total_length : float, optional
         ``L1 + L2`` (m) imposed with ``objective="conditioning"``.
+    min_frequency : float, optional
+        Lowest admissible first natural frequency (Hz) on every sample
+        (:mod:`hybrid5.kinematics.stiffness`, the design's ``[stiffness]`` table); none if None.
     """
 
     design: Design
@@ -115,6 +118,7 @@ class KinematicProblem(_ProblemBase):
     bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
     objective: str = "length"
     total_length: float | None = None
+    min_frequency: float | None = None
 
     def __post_init__(self):
         vary = self._check_common()
@@ -124,6 +128,11 @@ class KinematicProblem(_ProblemBase):
         if self.objective not in OBJECTIVES:
             raise InvalidInputError(f"objective = {self.objective!r}: expected one of "
                                     f"{list(OBJECTIVES)}")
+        if self.min_frequency is not None:
+            f_min = finite_float(self.min_frequency, "min_frequency")
+            if not f_min > 0:
+                raise InvalidInputError(f"min_frequency = {self.min_frequency!r} Hz: must be > 0")
+            object.__setattr__(self, "min_frequency", f_min)
         if self.objective == "conditioning":
             if self.total_length is None or not (math.isfinite(self.total_length)
                                                  and self.total_length > 0):
@@ -141,7 +150,8 @@ class KinematicProblem(_ProblemBase):
         return {"problem": "kinematic", "design": self.design.name,
                 "workspace": self.workspace.as_dict(), "k_min": self.k_min,
                 "vary": list(self.vary), "bounds": {k: list(v) for k, v in self.bounds.items()},
-                "objective": self.objective, "total_length": self.total_length}
+                "objective": self.objective, "total_length": self.total_length,
+                "min_frequency": self.min_frequency}
 
 
 # --- the cycle (co-design) problem ----------------------------------------------------------------
