@@ -8,6 +8,7 @@ checks (exact equilibrium against :math:`K^{-1}W`, MuJoCo free vibration against
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,6 +48,8 @@ class StiffnessNumbers(Numbers):
         Relative difference of the exact equilibrium and ``K^-1 W`` at the centre (-).
     mujoco_frequency_hz, mujoco_relative_error : float
         Free vibration in MuJoCo (rigid links, joint springs) and its difference from ``f1``.
+    mujoco_compliant_relative_error : float
+        The same with every element a MuJoCo spring (full report only; NaN in quick mode).
     """
 
     centre_frequencies_hz: list[float]
@@ -58,6 +61,7 @@ class StiffnessNumbers(Numbers):
     equilibrium_error: float
     mujoco_frequency_hz: float
     mujoco_relative_error: float
+    mujoco_compliant_relative_error: float
 
 
 def frequency_slice(stiffness: Stiffness, half_width: float, nodes: int, z: float = SLICE_Z):
@@ -97,6 +101,15 @@ def plot_frequency_slice(x, y, f1, kmin, *, title: str, f_min: float = F_MIN):
     return fig
 
 
+def _compliant(n: StiffnessNumbers) -> str:
+    if math.isnan(n.mujoco_compliant_relative_error):
+        return " (The full report also runs MuJoCo with every element compliant.)"
+    return (f" With every element a MuJoCo spring (slides for the bending and the forearms, "
+            f"released from a static load along the first mode) the difference is "
+            f"{100 * n.mujoco_compliant_relative_error:+.2f} %: there the arms' mass does not "
+            f"follow their bending, which the model's massless elements put on the rigid motion.")
+
+
 def section_stiffness(config: ReportConfig) -> Section:
     design = Design.load(config.design)
     robot = Robot(design)
@@ -110,6 +123,8 @@ def section_stiffness(config: ReportConfig) -> Section:
     exact = stiffness.equilibrium(centre, small).deflection
     linear = stiffness.deflection(centre, small)
     run = free_vibration(design, centre)
+    compliant = (math.nan if config.quick
+                 else free_vibration(design, centre, links="compliant").relative_error)
     reach = ~np.isnan(f1)
     n = StiffnessNumbers(
         centre_frequencies_hz=freqs.tolist(), min_frequency_hz=float(np.nanmin(f1)),
@@ -117,7 +132,8 @@ def section_stiffness(config: ReportConfig) -> Section:
         share_above_f_min=float(np.mean(f1[reach] >= F_MIN)),
         min_stiffness_n_per_m=float(np.nanmin(kmin)), centre_deflection_m=deflection.tolist(),
         equilibrium_error=float(np.linalg.norm(exact - linear) / np.linalg.norm(linear)),
-        mujoco_frequency_hz=run.frequency, mujoco_relative_error=run.relative_error)
+        mujoco_frequency_hz=run.frequency, mujoco_relative_error=run.relative_error,
+        mujoco_compliant_relative_error=compliant)
     p = stiffness.params
     rows = [["drive (theta1..3, alpha, beta)", ", ".join(f"{v:g}" for v in p.drive), "N·m/rad"],
             ["arm bending EI, in / out of plane", f"{p.arm_bending:g} / {p.arm_lateral_bending:g}",
@@ -142,7 +158,7 @@ on the slice is {1e-6 * n.min_stiffness_n_per_m:.3g} N/µm.
 Checks: the exact equilibrium under {CHECK_LOAD:g} N (Newton on the elastic energy, nothing
 linearised) agrees with K⁻¹W to {n.equilibrium_error:.1e} relative; MuJoCo's free vibration of
 the rigid bodies on the same joint springs (links rigid) swings at {n.mujoco_frequency_hz:.3f} Hz,
-{100 * n.mujoco_relative_error:+.4f} % from the model's first frequency of that case. Gravity
+{100 * n.mujoco_relative_error:+.4f} % from the model's first frequency of that case.{_compliant(n)} Gravity
 preload is not in the model; the masses are the rigid model's without the rotors (held by the
 servos behind the gear springs).
 """

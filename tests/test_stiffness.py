@@ -225,3 +225,17 @@ def test_synthesis_imposes_the_first_frequency(design):
     assert lowest(bound) >= f_min * (1 - 1e-6)
     assert lowest(bound) <= f_min * (1 + 1e-3)  # active
     assert bound.objective > free.objective
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("row", [1, 2])
+def test_mujoco_with_every_element_compliant(design, joints, row):
+    """Every element a MuJoCo spring (slides for the bending and the forearms), released from a
+    static load along the first mode: within 5 % (observed +1.5 to +1.8 %: in MuJoCo the arm's
+    mass does not follow its bending, the model's massless elements put it on the rigid
+    motion)."""
+    from hybrid5.kinematics.vibration import free_vibration
+
+    run = free_vibration(design, joints[row], links="compliant")
+    assert run.crossings >= 10
+    assert abs(run.relative_error) < 0.05
