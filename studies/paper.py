@@ -301,8 +301,9 @@ def optimal_move(robot: Robot, dynamics: Dynamics, q_start, q_end, n_gridpoints:
     smp = result.sample(rate=2000.0)
     ds = _move_dataset(robot, smp.t, smp.q, smp.qd, smp.qdd, smp.tau,
                        "time-optimal along the same joint path (TOPP-RA)")
-    ds.attrs.update(duration=result.duration, status=result.status.value,
+    ds.attrs.update(duration=result.duration, duration_units="s", status=result.status.value,
                     verification_max_excess=result.verification.max_violation,
+                    verification_max_excess_units="1",
                     binding=", ".join(sorted(set(result.binding))))
     return ds
 

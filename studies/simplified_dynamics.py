@@ -115,6 +115,7 @@ def run(config: SimplifiedStudyConfig) -> xr.Dataset:
         attrs={
             "study": "simplified dynamics error on the standard cycle",
             **{f"config_{k}": v for k, v in asdict(config).items()},
+            "config_duration_units": "s",
             "hybrid5_version": metadata.version("hybrid5"),
             "casadi_version": casadi.__version__,
             "numpy_version": np.__version__,
