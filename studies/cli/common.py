@@ -18,6 +18,7 @@ import csv
 import inspect
 import io
 import math
+import os
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -170,8 +171,8 @@ def read_csv_table(path: Path, names: Sequence[str], units: Units) -> np.ndarray
     the unit that the flags select (``x_mm`` with ``--mm``, ``x_m`` without); case and
     surrounding spaces do not matter. A header with the other unit (``x_m`` under ``--mm``) is
     an error, so a file cannot be read in the wrong unit. Other columns are ignored. Blank lines
-    are skipped. Every data line must have as many fields as the header and every value read
-    must be a finite number.
+    and ``#`` metadata lines are skipped. Every data line must have as many fields as the header
+    and every value read must be a finite number.
 
     Raises
     ------
@@ -181,7 +182,8 @@ def read_csv_table(path: Path, names: Sequence[str], units: Units) -> np.ndarray
     try:
         text = path.read_text(encoding="utf-8-sig")
         reader = csv.reader(io.StringIO(text), strict=True)
-        lines = [(reader.line_num, fields) for fields in reader if any(f.strip() for f in fields)]
+        lines = [(reader.line_num, fields) for fields in reader if any(f.strip() for f in fields)
+                 and not fields[0].lstrip().startswith("#")]
     except UnicodeDecodeError as err:
         raise CliError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
     except csv.Error as err:
@@ -255,3 +257,62 @@ def write_atomic(path: Path, text: str) -> Path:
     if not path.parent.is_dir():
         raise CliError(f"output folder {str(path.parent)!r} of {str(path)!r} does not exist")
     return files.write_text(path, text)
+
+
+def check_outputs(paths: dict[str, Path | None]) -> list[Path]:
+    """Check output paths before any work (``{"--out": path, ...}``, None skipped); return them.
+
+    Each folder must exist, no path may be a folder and no two may be the same file, so that a
+    command never computes for minutes and then cannot write.
+
+    Raises
+    ------
+    CliError
+        Code 2, naming the option and the path.
+    """
+    seen: dict[Path, str] = {}
+    for option, path in paths.items():
+        if path is None:
+            continue
+        where = f"{option} {str(path)!r}"
+        if not Path(path).parent.is_dir():
+            raise CliError(f"{where}: folder {str(Path(path).parent)!r} does not exist")
+        if Path(path).is_dir():
+            raise CliError(f"{where}: is a folder, expected a file name")
+        key = Path(path).resolve()
+        if key in seen:
+            raise CliError(f"{where}: the same file as {seen[key]}")
+        seen[key] = where
+    return [Path(p) for p in paths.values() if p is not None]
+
+
+@contextlib.contextmanager
+def atomic_outputs(*paths: Path) -> Iterator[list[Path]]:
+    """Temporary paths for several outputs, renamed onto their targets only when all are written.
+
+    An error while writing any of them leaves every target as it was
+    (:func:`hybrid5.kinematics.files.atomic_path` for each).
+    """
+    with contextlib.ExitStack() as stack:
+        yield [stack.enter_context(files.atomic_path(p)) for p in paths]
+
+
+def available_memory() -> int:
+    """Memory (bytes) the machine can give now: ``MemAvailable`` of /proc/meminfo, else the
+    free physical pages."""
+    with contextlib.suppress(OSError, ValueError, StopIteration):
+        with open("/proc/meminfo") as fh:
+            line = next(ln for ln in fh if ln.startswith("MemAvailable:"))
+        return int(line.split()[1]) * 1024
+    return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+
+
+def check_size(what: str, count: float, bytes_each: float, seconds_each: float = 0.0) -> None:
+    """Refuse (code 2) work whose memory estimate ``count * bytes_each`` exceeds what the
+    machine has (:func:`available_memory`); the message gives the estimate and the time one."""
+    need = count * bytes_each
+    have = available_memory()
+    if not need <= have:
+        eta = f", about {count * seconds_each:.3g} s of work" if seconds_each else ""
+        raise CliError(f"{what}: needs about {need / 1e9:.3g} GB of memory{eta}, and the machine "
+                       f"has {have / 1e9:.3g} GB available; lower it")
