@@ -2,7 +2,8 @@
 
 A design file has four tables, ``[geometry]``, ``[limits]``, ``[body]`` and ``[drives]``, plus a
 top-level ``name``, and optionally ``[as_built]`` (:mod:`.as_built`: the robot as it was made;
-absent = the ideal robot). Every key is required, no other key is accepted, and every value is checked
+absent = the ideal robot) and ``[stiffness]`` (:mod:`.stiffness_params`, whose keys have
+defaults). Every key of the four is required, no other key is accepted, and every value is checked
 (finite, positive where a length or mass, ranges with min < max, a reachable workspace). The
 shipped designs live in ``hybrid5/kinematics/designs``; ``Design.load("wu2017")`` reads one by
 name, ``Design.load(path)`` reads any file.
@@ -23,6 +24,7 @@ import numpy as np
 from .as_built import AsBuilt
 from .errors import DesignError
 from .files import write_text
+from .stiffness_params import StiffnessParameters
 
 N_JOINTS = 5
 
@@ -241,6 +243,8 @@ class Design:
     drives: Drives
     #: The as-built geometry (:class:`.as_built.AsBuilt`), None for the ideal robot.
     as_built: AsBuilt | None = None
+    #: The optional ``[stiffness]`` table (None when the file has none: the defaults apply).
+    stiffness: StiffnessParameters | None = None
 
     _TABLES: ClassVar[dict[str, type]] = {
         "geometry": Geometry, "limits": JointLimits, "body": Body, "drives": Drives,
@@ -253,7 +257,7 @@ class Design:
         """Build and validate a design from a nested dictionary (the TOML's structure)."""
         if not isinstance(data, dict):
             raise DesignError(f"{source}: a design must be a table, got {type(data).__name__}")
-        allowed = {"name", *cls._TABLES, "as_built"}
+        allowed = {"name", *cls._TABLES, "as_built", "stiffness"}
         unknown = sorted(set(data) - allowed)
         if unknown:
             raise DesignError(f"{source}: unknown key(s) {unknown}; allowed are {sorted(allowed)}")
@@ -265,6 +269,8 @@ class Design:
             raise DesignError(f"{source}: name = {name!r}: expected a non-empty string")
         try:
             parts = {key: table.from_dict(data[key]) for key, table in cls._TABLES.items()}
+            if "stiffness" in data:
+                parts["stiffness"] = StiffnessParameters.from_dict(data["stiffness"])
         except DesignError as err:
             raise DesignError(f"{source}: {err}") from None
         design = cls(name=name, **parts)
@@ -348,6 +354,8 @@ class Design:
                          for k in _DRIVE_KEYS + _DRIVE_OPTIONAL if getattr(self.drives, k) is not None}
         if self.as_built is not None:
             out["as_built"] = self.as_built.to_dict()
+        if self.stiffness is not None:
+            out["stiffness"] = self.stiffness.to_dict()
         return out
 
     def to_toml(self) -> str:
@@ -355,7 +363,7 @@ class Design:
         data = self.to_dict()
         lines = ["# hybrid5 design, SI units (m, rad, kg, kg*m^2, N*m, rad/s)",
                  f"name = {_toml_string(data['name'])}"]
-        for table in ("geometry", "limits", "body", "drives", "as_built"):
+        for table in ("geometry", "limits", "body", "drives", "as_built", "stiffness"):
             if table not in data:
                 continue
             lines += ["", f"[{table}]"]
