@@ -37,13 +37,13 @@ import os
 import tempfile
 import warnings
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cache, cached_property
 from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
 
-from . import delta, wrist
+from . import compiled, delta, wrist
 from .derivatives import chain_derivatives
 from .design import JOINT_NAMES
 from .errors import InvalidInputError
@@ -340,17 +340,31 @@ class Dynamics:
         """The CasADi functions (built on first use, once per object)."""
         return SymbolicDynamics(self.robot, self.variant)
 
-    @cached_property
-    def _id_fn(self) -> ca.Function:
-        return compile_function(self.symbolic.inverse_dynamics, self.jit)
+    def _hot(self, function: ca.Function):
+        """Rows in, rows out: the compiled function from the disk cache (:mod:`.compiled`),
+        else the CasADi JIT of :func:`compile_function` (or the interpreted graph)."""
+        def fallback(*columns):
+            return self._call(jitted(), *columns)
+
+        @cache
+        def jitted():
+            return compile_function(function, self.jit)
+
+        if not self.jit:
+            return fallback
+        return compiled.HotFunction(function, f"{self.design.digest}:{self.variant}", fallback)
 
     @cached_property
-    def _path_fn(self) -> ca.Function:
-        return compile_function(self.symbolic.path_coefficients, self.jit)
+    def _id_fn(self):
+        return self._hot(self.symbolic.inverse_dynamics)
 
     @cached_property
-    def _task_fn(self) -> ca.Function:
-        return compile_function(self.symbolic.task, self.jit)
+    def _path_fn(self):
+        return self._hot(self.symbolic.path_coefficients)
+
+    @cached_property
+    def _task_fn(self):
+        return self._hot(self.symbolic.task)
 
     # --- validation ------------------------------------------------------------------------------
 
@@ -402,7 +416,7 @@ class Dynamics:
         rows, single = self._joints(q)
         rates = self._rows(qd, rows.shape[0], "qd", _RATE_NAMES)
         accs = self._rows(qdd, rows.shape[0], "qdd", _ACC_NAMES)
-        (tau,) = self._call(self._id_fn, rows, rates, accs)
+        (tau,) = self._id_fn(rows, rates, accs)
         if friction:
             tau = tau + self._friction(rates)
         return tau[0] if single else tau
@@ -461,7 +475,7 @@ class Dynamics:
         self.robot.ik(poses, strict=True)
         rates = self._rows(Xd, poses.shape[0], "Xd", tuple(f"{n}_dot" for n in POSE_NAMES))
         accs = self._rows(Xdd, poses.shape[0], "Xdd", tuple(f"{n}_ddot" for n in POSE_NAMES))
-        q, qd, qdd, tau = self._call(self._task_fn, poses, rates, accs)
+        q, qd, qdd, tau = self._task_fn(poses, rates, accs)
         if friction:
             tau = tau + self._friction(qd)
         out = (q, qd, qdd, tau)
@@ -504,7 +518,7 @@ class Dynamics:
         rows, single = self._joints(q)
         first = self._rows(dq, rows.shape[0], "dq", _RATE_NAMES)
         second = self._rows(ddq, rows.shape[0], "ddq", _ACC_NAMES)
-        a, b, c = self._call(self._path_fn, rows, first, second)
+        a, b, c = self._path_fn(rows, first, second)
         d = np.broadcast_to(self._viscous, first.shape) * first
         if friction:
             c = c + self._coulomb * np.sign(first)

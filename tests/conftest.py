@@ -22,6 +22,19 @@ settings.register_profile(
 settings.load_profile("hybrid5")
 
 
+@pytest.fixture(scope="session", autouse=True)
+def compiled_cache(tmp_path_factory):
+    """One cache of compiled functions per test session (``hybrid5.kinematics.compiled``):
+    each design's functions are built at most once per session, never in the user's cache."""
+    previous = os.environ.get("HYBRID5_CACHE")
+    os.environ["HYBRID5_CACHE"] = str(tmp_path_factory.mktemp("hybrid5-cache"))
+    yield
+    if previous is None:
+        os.environ.pop("HYBRID5_CACHE", None)
+    else:
+        os.environ["HYBRID5_CACHE"] = previous
+
+
 @pytest.fixture(scope="session")
 def design() -> Design:
     return Design.load("wu2017")

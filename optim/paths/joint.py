@@ -13,6 +13,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+from hybrid5.kinematics import compiled
 from hybrid5.kinematics.derivatives import chain_derivatives, chain_derivatives3
 from hybrid5.kinematics.errors import InvalidInputError
 from hybrid5.kinematics.robot import POSE_NAMES, Robot
@@ -25,6 +26,9 @@ __all__ = ["WORKSPACE_CHECK_STEP", "JointLine", "JointPath", "joint_line"]
 
 #: Sampling step (m of s) of the workspace check done when a JointPath is built.
 WORKSPACE_CHECK_STEP = 5e-4
+#: Smallest batch of :meth:`JointPath.evaluate` worth the compiled function (a first build takes
+#: about a second, later processes load it from the disk cache).
+COMPILE_MIN_ROWS = 1000
 
 
 def _ik_derivatives(robot: Robot) -> ca.Function:
@@ -74,6 +78,8 @@ class JointPath:
         self.robot = robot
         self.tool_path = tool_path
         self._function = _ik_derivatives(robot)
+        self._compiled = compiled.HotFunction(self._function, robot.design.digest,
+                                              self._interpreted, min_rows=COMPILE_MIN_ROWS)
         n = max(2, math.ceil(tool_path.length / WORKSPACE_CHECK_STEP) + 1)
         self.check_workspace(np.union1d(np.linspace(0.0, tool_path.length, n),
                                         tool_path.breakpoints))
@@ -128,9 +134,12 @@ class JointPath:
         """
         ss = np.atleast_1d(np.asarray(s, dtype=float))
         X, dX, ddX = (self.tool_path(ss, k, side=side) for k in (0, 1, 2))
-        f = self._function.map(ss.shape[0])
-        q, dq, ddq = (np.asarray(v).T for v in f(X.T, dX.T, ddX.T))
+        q, dq, ddq = self._compiled(X, dX, ddX)
         return q, dq, ddq
+
+    def _interpreted(self, X, dX, ddX):
+        f = self._function.map(X.shape[0])
+        return [np.asarray(v).T for v in f(X.T, dX.T, ddX.T)]
 
     def evaluate3(self, s, *, side: str = "right"):
         """``(q, q', q'', q''')`` at ``s`` (n,), each (n, 5): rad, rad/m, rad/m², rad/m³.

@@ -13,6 +13,7 @@ app = typer.Typer(
 )
 
 # Command modules register themselves on ``app`` when imported.
+from . import codegen as _codegen  # noqa: E402, F401
 from . import dynamics as _dynamics  # noqa: E402, F401
 from . import kinematics as _kinematics  # noqa: E402, F401
 from . import mintime as _mintime  # noqa: E402, F401

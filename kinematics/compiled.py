@@ -1,0 +1,277 @@
+r"""Compiled CasADi functions, cached on disk by design and function, for the hot paths.
+
+A :class:`CompiledFunction` evaluates one CasADi function row by row over ``(N, k)`` numpy
+arrays in C: CasADi's code generator writes the function, a small loop (:func:`batch_source`)
+calls it once per row with pointers into the arrays (a C-contiguous ``(N, k)`` float array is
+``N`` CasADi columns of ``k`` values back to back), and ``ctypes`` calls the loop. There is no
+CasADi ``DM`` conversion and no ``map`` per call.
+
+The shared library is built once with the system C compiler and kept in the cache folder
+(:func:`cache_dir`) under a key of the design's :attr:`~hybrid5.kinematics.Design.digest`, the
+function's name, the CasADi version, the compiler flags and the generated source (so a changed
+formula never reuses an old library). Each entry is ``<name>-<key>.so`` and a JSON record
+holding the library's SHA-256; an entry whose record is missing, whose checksum differs or
+which does not load is rebuilt, never trusted. A build writes in a temporary folder of the
+cache and renames the library into place, so a reader never sees half a file.
+
+Environment: ``HYBRID5_CACHE`` (the cache folder, default ``$XDG_CACHE_HOME/hybrid5`` or
+``~/.cache/hybrid5``), ``HYBRID5_COMPILE=0`` (never compile: every caller uses its uncompiled
+code), ``CC`` (the compiler, default ``cc``). Without a working compiler, :func:`load` returns
+None and says so once in a :class:`RuntimeWarning`; callers then use their uncompiled code (the
+same results).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import json
+import os
+import shlex
+import shutil
+import subprocess
+import tempfile
+import threading
+import warnings
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from .files import write_json
+
+__all__ = ["FLAGS", "CompiledFunction", "HotFunction", "batch_source", "cache_dir", "compile_enabled",
+           "compiler", "load"]
+
+#: Flags of every cached build (part of the key).
+FLAGS = ("-O2", "-shared", "-fPIC")
+
+_C_REAL_P = ctypes.POINTER(ctypes.c_double)
+_lock = threading.Lock()
+_warned: set[str] = set()
+
+
+def cache_dir() -> Path:
+    """The cache folder: ``$HYBRID5_CACHE``, else ``$XDG_CACHE_HOME/hybrid5``, else
+    ``~/.cache/hybrid5`` (created on first build)."""
+    if os.environ.get("HYBRID5_CACHE"):
+        return Path(os.environ["HYBRID5_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "hybrid5"
+
+
+def compile_enabled() -> bool:
+    """False when ``HYBRID5_COMPILE=0``: nothing is compiled, the uncompiled code runs."""
+    return os.environ.get("HYBRID5_COMPILE", "1").strip() != "0"
+
+
+def compiler() -> list[str] | None:
+    """The C compiler command (``$CC``, default ``cc``) as argv, or None when it is not found."""
+    argv = shlex.split(os.environ.get("CC", "cc")) or ["cc"]
+    return argv if shutil.which(argv[0]) else None
+
+
+def batch_source(function: ca.Function, symbol: str) -> str:
+    """C source of ``function`` (named ``symbol``) and of ``int <symbol>_batch(n, in, out)``.
+
+    The loop calls the CasADi-generated ``symbol`` once per row ``i``, with input ``k`` at
+    ``in[k] + i * nnz_in(k)`` and output ``k`` at ``out[k] + i * numel_out(k)`` (outputs
+    made dense); it returns the first nonzero status of a call (0 when every row succeeded).
+    Inputs must be dense.
+    """
+    # common subexpressions eliminated: the AD graphs of the dynamics shrink by ~40 %
+    outputs = [ca.densify(o) for o in function.call(function.sx_in())]
+    renamed = ca.Function(symbol, function.sx_in(), outputs, function.name_in(),
+                          function.name_out(), {"cse": True})
+    gen = ca.CodeGenerator(f"{symbol}.c", {"with_header": False, "casadi_real": "double",
+                                           "casadi_int": "long long int"})
+    gen.add(renamed)
+    offsets_in = ", ".join(str(renamed.nnz_in(k)) for k in range(renamed.n_in()))
+    offsets_out = ", ".join(str(renamed.nnz_out(k)) for k in range(renamed.n_out()))
+    loop = f"""
+/* hybrid5: {symbol} over n rows of C-contiguous (n, nnz) arrays */
+int {symbol}_batch(long long int n, const double** in, double** out) {{
+  static const long long int nnz_in[] = {{{offsets_in}}};
+  static const long long int nnz_out[] = {{{offsets_out}}};
+  const double* arg[{renamed.sz_arg() + 1}];
+  double* res[{renamed.sz_res() + 1}];
+  long long int iw[{renamed.sz_iw() + 1}];
+  double w[{renamed.sz_w() + 1}];
+  long long int i, k;
+  for (i = 0; i < n; ++i) {{
+    for (k = 0; k < {renamed.n_in()}; ++k) arg[k] = in[k] + i * nnz_in[k];
+    for (k = 0; k < {renamed.n_out()}; ++k) res[k] = out[k] + i * nnz_out[k];
+    if ({symbol}(arg, res, iw, w, 0)) return 1;
+  }}
+  return 0;
+}}
+"""
+    return gen.dump() + loop
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+class CompiledFunction:
+    """One CasADi function compiled to a shared library, called on ``(N, k)`` numpy rows.
+
+    Build it with :func:`load`. Calling it with one array per input, each ``(N, nnz_in(k))``
+    (or ``(nnz_in(k),)`` for one row), returns one ``(N, numel_out(k))`` array per output;
+    matrix outputs come dense, flattened column-major (CasADi's order).
+    """
+
+    def __init__(self, function: ca.Function, library: Path, symbol: str):
+        self.function = function
+        self.library = library
+        self._lib = ctypes.CDLL(str(library))
+        self._batch = getattr(self._lib, f"{symbol}_batch")
+        self._batch.restype = ctypes.c_int
+        self._batch.argtypes = [ctypes.c_longlong, ctypes.POINTER(_C_REAL_P),
+                                ctypes.POINTER(_C_REAL_P)]
+        self._nnz_in = [function.nnz_in(k) for k in range(function.n_in())]
+        self._nnz_out = [function.numel_out(k) for k in range(function.n_out())]
+
+    def __repr__(self) -> str:
+        return f"CompiledFunction({self.function.name()!r}, {str(self.library)!r})"
+
+    def __call__(self, *inputs: np.ndarray) -> list[np.ndarray]:
+        if len(inputs) != len(self._nnz_in):
+            raise TypeError(f"{self.function.name()}: expected {len(self._nnz_in)} inputs, "
+                            f"got {len(inputs)}")
+        rows = [np.ascontiguousarray(a, dtype=float).reshape(-1, k)
+                for a, k in zip(inputs, self._nnz_in, strict=True)]
+        n = rows[0].shape[0]
+        for k, r in enumerate(rows):
+            if r.shape[0] != n:
+                raise ValueError(f"{self.function.name()}: input {k} has {r.shape[0]} rows, "
+                                 f"input 0 has {n}")
+        outputs = [np.empty((n, k)) for k in self._nnz_out]
+        args = (_C_REAL_P * len(rows))(*(r.ctypes.data_as(_C_REAL_P) for r in rows))
+        res = (_C_REAL_P * len(outputs))(*(o.ctypes.data_as(_C_REAL_P) for o in outputs))
+        if self._batch(n, args, res):
+            raise RuntimeError(f"compiled {self.function.name()!r} failed")
+        return outputs
+
+
+def _warn_once(what: str, message: str) -> None:
+    if what not in _warned:
+        _warned.add(what)
+        warnings.warn(message, RuntimeWarning, stacklevel=3)
+
+
+def load(function: ca.Function, digest: str, *, build: bool = True) -> CompiledFunction | None:
+    """The compiled form of ``function`` from the cache, built and stored first if need be.
+
+    Parameters
+    ----------
+    function : casadi.Function
+        An SX function with dense inputs and outputs.
+    digest : str
+        Names what the function depends on: the design's
+        :attr:`~hybrid5.kinematics.Design.digest`, plus any variant (``"...:exact"``).
+    build : bool
+        Build a missing or broken entry (seconds); with False only a valid cached entry is
+        returned (callers that compile only once a batch is worth it ask first this way).
+
+    Returns
+    -------
+    CompiledFunction or None
+        None with ``HYBRID5_COMPILE=0``, without a compiler (said once in a warning), when the
+        build fails (warned) or, with ``build=False``, when no valid entry is cached.
+    """
+    if not compile_enabled():
+        return None
+    cc = compiler()
+    if cc is None:
+        _warn_once("compiler", f"no C compiler found (CC={os.environ.get('CC', 'cc')!r}): "
+                               "hybrid5 uses its uncompiled functions (same results, slower)")
+        return None
+    name = function.name()
+    symbol = f"hybrid5_{name}"
+    source = batch_source(function, symbol)
+    key = hashlib.sha256(json.dumps({
+        "digest": digest, "function": name, "casadi": ca.__version__, "compiler": cc,
+        "flags": FLAGS, "source": hashlib.sha256(source.encode()).hexdigest(),
+    }, sort_keys=True).encode()).hexdigest()[:24]
+    folder = cache_dir()
+    library = folder / f"{name}-{key}.so"
+    record = folder / f"{name}-{key}.json"
+    with _lock:
+        loaded = _load_entry(function, library, record, symbol)
+        if loaded is not None or not build:
+            return loaded
+        try:
+            _build(source, cc, folder, library, record, symbol)
+            return CompiledFunction(function, library, symbol)
+        except (OSError, subprocess.CalledProcessError) as err:
+            detail = getattr(err, "stderr", "") or err
+            _warn_once(f"build {name}", f"compiling {name!r} failed ({str(detail)[:300]}); "
+                                        "hybrid5 uses the uncompiled function (same results)")
+            return None
+
+
+def _load_entry(function, library: Path, record: Path, symbol: str) -> CompiledFunction | None:
+    """A cached entry if its record and checksum hold and it loads; a broken one is removed."""
+    if not library.exists():
+        return None
+    try:
+        expected = json.loads(record.read_text())["sha256"]
+        if expected != _sha256(library):
+            raise ValueError("checksum mismatch")
+        return CompiledFunction(function, library, symbol)
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        library.unlink(missing_ok=True)
+        record.unlink(missing_ok=True)
+        return None
+
+
+def _build(source: str, cc: list[str], folder: Path, library: Path, record: Path,
+           symbol: str) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as tmp:
+        src = Path(tmp) / f"{symbol}.c"
+        src.write_text(source)
+        out = Path(tmp) / library.name
+        subprocess.run([*cc, *FLAGS, "-o", str(out), str(src), "-lm"], check=True,
+                       capture_output=True, text=True)
+        # the record first: a reader that finds the library always finds its checksum
+        write_json(record, {"sha256": _sha256(out), "function": symbol,
+                            "casadi": ca.__version__, "flags": list(FLAGS)})
+        os.replace(out, library)
+
+
+class HotFunction:
+    """A CasADi function on ``(N, k)`` numpy rows: compiled (:func:`load`) once worth it.
+
+    Calls with fewer than ``min_rows`` rows, and every call when no compiled form can be had,
+    go to ``fallback`` (the caller's uncompiled code: same results). The first call with at
+    least ``min_rows`` rows loads the cached library, building it if need be; with
+    ``min_rows=0`` that is the first call.
+
+    Parameters
+    ----------
+    function : casadi.Function
+        SX function with dense inputs and outputs.
+    digest : str
+        What it depends on (see :func:`load`).
+    fallback : callable
+        ``fallback(*rows) -> list of (N, nnz_out(k)) arrays``.
+    min_rows : int
+        Smallest batch for which compiling pays (a build takes seconds, a cache hit ~0.1 s).
+    """
+
+    def __init__(self, function: ca.Function, digest: str, fallback, *, min_rows: int = 0):
+        self.function, self.digest, self.fallback = function, digest, fallback
+        self.min_rows = int(min_rows)
+        self.compiled: CompiledFunction | None = None
+        self._tried = False
+
+    def __call__(self, *rows: np.ndarray) -> list[np.ndarray]:
+        n = np.shape(rows[0])[0] if np.ndim(rows[0]) > 1 else 1
+        if n >= self.min_rows and not self._tried:
+            self._tried = True
+            self.compiled = load(self.function, self.digest)
+        if self.compiled is not None and n >= self.min_rows:
+            return self.compiled(*rows)
+        return self.fallback(*rows)
