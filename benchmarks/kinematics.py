@@ -1,7 +1,8 @@
 """Throughput of the closed-form kinematics against a per-pose loop and a generic numerical solve.
 
 Run: ``python benchmarks/kinematics.py [--n 1000000]``. Prints, from one run on this machine:
-vectorised IK and FK on N random reachable poses, the same formulas called pose by pose, and
+vectorised IK and FK on N random reachable poses (in cache-sized blocks, ours, and in one pass
+over the batch, the previous code), the same formulas called pose by pose, and
 scipy's ``root`` on the loop-closure equations, with poses/s and ratios, and the round-trip errors
 on all N poses.
 """
@@ -15,6 +16,7 @@ import numpy as np
 from scipy.optimize import root
 
 from hybrid5.kinematics import Design, Robot, delta, wrist
+from hybrid5.kinematics import robot as robot_module
 
 
 def reachable_sample(robot: Robot, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -34,12 +36,13 @@ def reachable_sample(robot: Robot, n: int, seed: int = 0) -> tuple[np.ndarray, n
     return np.concatenate(joints)[:n], np.concatenate(poses)[:n]
 
 
-def best_time(fn, repeat: int = 5) -> float:
+def best_time(fn, repeat: int = 5, clock=time.perf_counter) -> float:
+    """Best time of ``repeat`` calls of ``fn()`` by ``clock`` (wall by default)."""
     best = np.inf
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = clock()
         fn()
-        best = min(best, time.perf_counter() - start)
+        best = min(best, clock() - start)
     return best
 
 
@@ -76,6 +79,18 @@ def main() -> None:
     joints, poses = reachable_sample(robot, args.n)
     t_ik = best_time(lambda: robot.ik(poses))
     t_fk = best_time(lambda: robot.fk(joints))
+    cpu_ik = best_time(lambda: robot.ik(poses), clock=time.process_time)
+    cpu_fk = best_time(lambda: robot.fk(joints), clock=time.process_time)
+    blocked = robot.ik(poses)
+    block_rows = robot_module.BLOCK_ROWS
+    robot_module.BLOCK_ROWS = len(poses)  # one pass over the whole batch: the previous code
+    try:
+        t_ik_one = best_time(lambda: robot.ik(poses))
+        t_fk_one = best_time(lambda: robot.fk(joints))
+        cpu_ik_one = best_time(lambda: robot.ik(poses), clock=time.process_time)
+        same = np.array_equal(robot.ik(poses), blocked, equal_nan=True)
+    finally:
+        robot_module.BLOCK_ROWS = block_rows
     ik_err = np.abs(robot.ik(poses) - joints).max()
     fk_err = np.abs(robot.fk(robot.ik(poses)) - poses).max()
 
@@ -99,12 +114,17 @@ def main() -> None:
     print(f"hybrid5 kinematics benchmark, design wu2017, {len(poses):,} random reachable poses")
     print(f"{'method':<38}{'IK poses/s':>14}{'FK poses/s':>14}{'IK ratio':>10}{'FK ratio':>10}")
     rows = [
-        ("closed form, vectorised (ours)", rate["ik"], rate["fk"]),
+        (f"closed form, blocks of {block_rows} (ours)", rate["ik"], rate["fk"]),
+        ("closed form, one pass (previous)", len(poses) / t_ik_one, len(joints) / t_fk_one),
         (f"closed form, per-pose loop ({args.loop})", 1 / t_ik_loop, 1 / t_fk_loop),
         (f"scipy root on loop closure ({args.root})", 1 / t_ik_root, 1 / t_fk_root),
     ]
     for name, ik, fk in rows:
         print(f"{name:<38}{ik:>14,.0f}{fk:>14,.0f}{rate['ik'] / ik:>9.0f}x{rate['fk'] / fk:>9.0f}x")
+    print(f"CPU time (one core): IK {len(poses) / cpu_ik:,.0f} poses/s blocked vs "
+          f"{len(poses) / cpu_ik_one:,.0f} one pass ({cpu_ik_one / cpu_ik:.2f}x), FK "
+          f"{len(joints) / cpu_fk:,.0f} poses/s; same IK numbers: {same}; target IK >= "
+          "10,000,000 poses/s (the machine is shared: timings are noisy)")
     print(f"round trip on all {len(poses):,}: max |IK(FK(q)) - q| = {ik_err:.2e} rad, "
           f"max |FK(IK(X)) - X| = {fk_err:.2e} (m, rad)")
     print(f"scipy root agrees with the closed form (1e-9) on {root_ik_same:.1%} of IK and "

@@ -3,7 +3,9 @@
 Compares, on the same grid and the same dynamics (:class:`hybrid5.kinematics.dynamics.Dynamics`):
 
 1. ours: :func:`hybrid5.optim.topp.topp` end to end (grid-wide coefficients, TOPP-RA seidel,
-   verification between gridpoints), and the solve with coefficients alone;
+   verification between gridpoints), and the solve with coefficients alone; beside it the same
+   call on objects built with ``HYBRID5_COMPILE=0`` (the uncompiled joint path and the CasADi
+   JIT of the dynamics, the code before the compiled cache), whose duration must agree to 1e-9;
 2. toppra the stock way: ``SecondOrderConstraint.joint_torque_constraint`` with an ``inv_dyn``
    callback evaluated per gridpoint (three calls per gridpoint) plus ``JointVelocityConstraint``,
    interpolation scheme, on our exact joint path;
@@ -16,9 +18,18 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import time
 
 import numpy as np
 from timing import best_of
+
+
+def cpu_time(fn) -> float:
+    """CPU time (s) of ``fn()`` in this process."""
+    start = time.process_time()
+    fn()
+    return time.process_time() - start
 
 
 def main(argv=None) -> dict:
@@ -41,17 +52,31 @@ def main(argv=None) -> dict:
 
     design = Design.load("wu2017")
     robot = Robot(design)
-    dyn = Dynamics(robot)
-    jp = JointPath(robot, standard_cycle())
     lim = MotionLimits.from_design(design)
-    grid = make_grid(jp, args.gridpoints)
-    dyn.inverse_dynamics(jp(grid[:2]), np.zeros((2, 5)), np.zeros((2, 5)))  # compile once
+
+    def setup():
+        """Dynamics and joint path, their functions chosen on a first full solve."""
+        dyn = Dynamics(robot)
+        jp = JointPath(robot, standard_cycle())
+        grid = make_grid(jp, args.gridpoints)
+        topp(jp, lim, dynamics=dyn, gridpoints=grid)
+        return dyn, jp, grid
+
+    os.environ["HYBRID5_COMPILE"] = "0"
+    try:
+        dyn_base, jp_base, _ = setup()
+    finally:
+        del os.environ["HYBRID5_COMPILE"]
+    dyn, jp, grid = setup()
 
     def ours_solve():
         return solve_toppra(path_constraints(jp, grid, lim, dyn), 0.0, 0.0)
 
     def ours_end_to_end():
         return topp(jp, lim, dynamics=dyn, gridpoints=grid)
+
+    def baseline_end_to_end():
+        return topp(jp_base, lim, dynamics=dyn_base, gridpoints=grid)
 
     class StockPath(AbstractGeometricPath):
         dof = 5
@@ -76,6 +101,9 @@ def main(argv=None) -> dict:
 
     t_solve, m_solve, prof = best_of(ours_solve, args.repeat)
     t_e2e, m_e2e, res = best_of(ours_end_to_end, args.repeat)
+    t_base, m_base, res_base = best_of(baseline_end_to_end, args.repeat)
+    cpu_e2e = min(cpu_time(ours_end_to_end) for _ in range(args.repeat))
+    cpu_base = min(cpu_time(baseline_end_to_end) for _ in range(args.repeat))
     t_stock, m_stock, sd_stock = best_of(stock, max(1, args.repeat // 2))
     t_cvx, m_cvx, cvx = best_of(convex, max(1, args.repeat // 2))
 
@@ -88,9 +116,14 @@ def main(argv=None) -> dict:
         "duration_s": {"ours": d_ours, "ours_end_to_end": res.duration,
                        "toppra_stock": duration(sd_stock), "socp": cvx.solution["duration"]},
         "time_s": {"ours_solve_with_coefficients": t_solve, "ours_end_to_end": t_e2e,
-                   "toppra_stock": t_stock, "socp": t_cvx},
+                   "uncompiled_end_to_end": t_base, "toppra_stock": t_stock, "socp": t_cvx},
         "median_time_s": {"ours_solve_with_coefficients": m_solve, "ours_end_to_end": m_e2e,
-                          "toppra_stock": m_stock, "socp": m_cvx},
+                          "uncompiled_end_to_end": m_base, "toppra_stock": m_stock,
+                          "socp": m_cvx},
+        "cpu_time_s": {"ours_end_to_end": cpu_e2e, "uncompiled_end_to_end": cpu_base},
+        "phases_s": dict(res.stats.times),
+        "speedup_vs_uncompiled": {"wall": t_base / t_e2e, "cpu": cpu_base / cpu_e2e},
+        "duration_difference_vs_uncompiled": abs(res.duration - res_base.duration),
         "speedup_vs_stock": {"solve_with_coefficients": t_stock / t_solve,
                              "end_to_end": t_stock / t_e2e},
         "socp_vs_toppra_duration": cvx.solution["duration"] / d_ours - 1.0,
@@ -99,6 +132,11 @@ def main(argv=None) -> dict:
     print(f"standard cycle, wu2017, {out['gridpoints']} gridpoints (best of {args.repeat})")
     for k, v in out["time_s"].items():
         print(f"  {k:32s} {1e3 * v:9.1f} ms")
+    print(f"  end to end vs uncompiled: {out['speedup_vs_uncompiled']['wall']:.2f}x wall, "
+          f"{out['speedup_vs_uncompiled']['cpu']:.2f}x CPU ({1e3 * cpu_e2e:.1f} vs "
+          f"{1e3 * cpu_base:.1f} ms CPU); durations differ by "
+          f"{out['duration_difference_vs_uncompiled']:.1e} s (must be <= 1e-9); target <= 30 ms "
+          "end to end (the machine is shared: wall times are noisy, CPU times less so)")
     print(json.dumps(out, indent=2))
     return out
 
