@@ -62,12 +62,18 @@ def main(argv=None) -> dict:
         topp(jp, lim, dynamics=dyn, gridpoints=grid)
         return dyn, jp, grid
 
-    os.environ["HYBRID5_COMPILE"] = "0"
-    try:
-        dyn_base, jp_base, _ = setup()
-    finally:
-        del os.environ["HYBRID5_COMPILE"]
-    dyn, jp, grid = setup()
+    def setup_with(compile_flag):
+        previous = os.environ.get("HYBRID5_COMPILE")
+        os.environ["HYBRID5_COMPILE"] = compile_flag
+        try:
+            return setup()
+        finally:
+            os.environ.pop("HYBRID5_COMPILE")
+            if previous is not None:
+                os.environ["HYBRID5_COMPILE"] = previous
+
+    dyn_base, jp_base, _ = setup_with("0")
+    dyn, jp, grid = setup_with("1")  # compiled at once (a steady state: later runs hit the cache)
 
     def ours_solve():
         return solve_toppra(path_constraints(jp, grid, lim, dyn), 0.0, 0.0)

@@ -15,8 +15,9 @@ which does not load is rebuilt, never trusted. A build writes in a temporary fol
 cache and renames the library into place, so a reader never sees half a file.
 
 Environment: ``HYBRID5_CACHE`` (the cache folder, default ``$XDG_CACHE_HOME/hybrid5`` or
-``~/.cache/hybrid5``), ``HYBRID5_COMPILE=0`` (never compile: every caller uses its uncompiled
-code), ``CC`` (the compiler, default ``cc``). Without a working compiler, :func:`load` returns
+``~/.cache/hybrid5``), ``HYBRID5_COMPILE`` (``0``: never compile, every caller uses its
+uncompiled code; ``1``: build at the first call; unset: build once worth it, see
+:class:`HotFunction`), ``CC`` (the compiler, default ``cc``). Without a working compiler, :func:`load` returns
 None and says so once in a :class:`RuntimeWarning`; callers then use their uncompiled code (the
 same results).
 """
@@ -242,36 +243,41 @@ def _build(source: str, cc: list[str], folder: Path, library: Path, record: Path
 
 
 class HotFunction:
-    """A CasADi function on ``(N, k)`` numpy rows: compiled (:func:`load`) once worth it.
+    """A CasADi function on ``(N, k)`` numpy rows, compiled (:func:`load`) once it is worth it.
 
-    Calls with fewer than ``min_rows`` rows, and every call when no compiled form can be had,
-    go to ``fallback`` (the caller's uncompiled code: same results). The first call with at
-    least ``min_rows`` rows loads the cached library, building it if need be; with
-    ``min_rows=0`` that is the first call.
+    The first call takes a valid cached library if there is one. Otherwise calls go to
+    ``fallback`` (the caller's uncompiled code: same results) until ``build_after`` rows have
+    gone through it, and then the library is built (seconds) and used from then on, here and
+    in later processes. ``build_after=0``, or ``HYBRID5_COMPILE=1``, builds on the first call;
+    ``HYBRID5_COMPILE=0`` never compiles.
 
     Parameters
     ----------
     function : casadi.Function
-        SX function with dense inputs and outputs.
+        SX function with dense inputs.
     digest : str
         What it depends on (see :func:`load`).
     fallback : callable
-        ``fallback(*rows) -> list of (N, nnz_out(k)) arrays``.
-    min_rows : int
-        Smallest batch for which compiling pays (a build takes seconds, a cache hit ~0.1 s).
+        ``fallback(*rows) -> list of (N, numel_out(k)) arrays``.
+    build_after : int
+        Rows evaluated by ``fallback`` before a build pays (a build takes about a second for
+        the kinematics and several for the dynamics; a cache hit about 0.01-0.1 s).
     """
 
-    def __init__(self, function: ca.Function, digest: str, fallback, *, min_rows: int = 0):
+    def __init__(self, function: ca.Function, digest: str, fallback, *, build_after: int = 0):
         self.function, self.digest, self.fallback = function, digest, fallback
-        self.min_rows = int(min_rows)
+        self.build_after = int(build_after)
         self.compiled: CompiledFunction | None = None
-        self._tried = False
+        self._rows = 0
+        self._looked = self._built = False
 
     def __call__(self, *rows: np.ndarray) -> list[np.ndarray]:
-        n = np.shape(rows[0])[0] if np.ndim(rows[0]) > 1 else 1
-        if n >= self.min_rows and not self._tried:
-            self._tried = True
-            self.compiled = load(self.function, self.digest)
-        if self.compiled is not None and n >= self.min_rows:
+        if self.compiled is None and not self._built:
+            eager = self.build_after <= self._rows or os.environ.get("HYBRID5_COMPILE") == "1"
+            if eager or not self._looked:
+                self._looked, self._built = True, eager
+                self.compiled = load(self.function, self.digest, build=eager)
+        if self.compiled is not None:
             return self.compiled(*rows)
+        self._rows += np.shape(rows[0])[0] if np.ndim(rows[0]) > 1 else 1
         return self.fallback(*rows)

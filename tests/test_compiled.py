@@ -110,22 +110,31 @@ def test_compile_zero_disables(cache, monkeypatch, robot):
 
 
 @needs_cc
-def test_hot_function_compiles_only_for_large_batches(cache, robot, reachable_joints):
+def test_hot_function_builds_once_worth_it_and_takes_a_cached_entry(cache, robot,
+                                                                    reachable_joints):
     calls = []
 
     def fallback(rows):
         calls.append(rows.shape[0])
         return [np.asarray(robot.symbolic.ik.map(rows.shape[0])(rows.T)).T]
 
-    hot = compiled.HotFunction(robot.symbolic.ik, robot.design.digest, fallback, min_rows=1000)
-    poses = robot.fk(reachable_joints[:1000])
-    small = hot(poses[:10])
-    assert calls == [10]
+    poses = robot.fk(reachable_joints[:600])
+    hot = compiled.HotFunction(robot.symbolic.ik, robot.design.digest, fallback,
+                               build_after=1000)
+    first = hot(poses)
+    hot(poses)
+    assert calls == [600, 600]
+    assert hot.compiled is None
     assert not cache.exists()
-    large = hot(poses)
-    assert calls == [10]
+    third = hot(poses)  # 1200 rows seen: built now
+    assert calls == [600, 600]
     assert hot.compiled is not None
-    np.testing.assert_allclose(large[0][:10], small[0], atol=1e-13)
+    np.testing.assert_allclose(third[0], first[0], atol=1e-13)
+    later = compiled.HotFunction(robot.symbolic.ik, robot.design.digest, fallback,
+                                 build_after=10**9)
+    later(poses[:5])  # another process: the cached entry is used at once
+    assert calls == [600, 600]
+    assert later.compiled is not None
 
 
 def test_dynamics_torques_do_not_depend_on_compilation(robot):

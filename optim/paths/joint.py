@@ -26,9 +26,9 @@ __all__ = ["WORKSPACE_CHECK_STEP", "JointLine", "JointPath", "joint_line"]
 
 #: Sampling step (m of s) of the workspace check done when a JointPath is built.
 WORKSPACE_CHECK_STEP = 5e-4
-#: Smallest batch of :meth:`JointPath.evaluate` worth the compiled function (a first build takes
-#: about a second, later processes load it from the disk cache).
-COMPILE_MIN_ROWS = 1000
+#: Rows :meth:`JointPath.evaluate` takes uncompiled before the compiled function is built (about
+#: a second; the interpreted one costs ~3 us a row more), unless the disk cache has it already.
+COMPILE_AFTER_ROWS = 300_000
 
 
 def _ik_derivatives(robot: Robot) -> ca.Function:
@@ -79,7 +79,8 @@ class JointPath:
         self.tool_path = tool_path
         self._function = _ik_derivatives(robot)
         self._compiled = compiled.HotFunction(self._function, robot.design.digest,
-                                              self._interpreted, min_rows=COMPILE_MIN_ROWS)
+                                              self._interpreted,
+                                              build_after=COMPILE_AFTER_ROWS)
         n = max(2, math.ceil(tool_path.length / WORKSPACE_CHECK_STEP) + 1)
         self.check_workspace(np.union1d(np.linspace(0.0, tool_path.length, n),
                                         tool_path.breakpoints))
