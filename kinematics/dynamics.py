@@ -28,7 +28,8 @@ every body point is an explicit function of :math:`q` and the Lagrangian needs n
 Velocities are forward derivatives (``casadi.jtimes``) of the positions, the forces reverse
 derivatives of :math:`T` and :math:`V`: exact to rounding, no finite differences. The CasADi
 functions are built once per :class:`Dynamics` and, by default, compiled with the system C
-compiler (CasADi JIT) so that a batch of :math:`10^5` states takes a fraction of a second.
+compiler (:mod:`.compiled`, cached on disk) so that a batch of :math:`10^5` states takes a
+fraction of a second.
 """
 
 from __future__ import annotations
@@ -306,8 +307,9 @@ class Dynamics:
         simplification, see ``studies/simplified_dynamics.py`` for its error).
     jit : bool
         Compile the hot functions (inverse dynamics, path coefficients, task form) with the
-        system C compiler through CasADi's JIT, once per object (about a second). Results are
-        identical; without it the interpreted CasADi graph is about 15 times slower.
+        system C compiler, cached on disk by design (:mod:`.compiled`: seconds once per design
+        and machine, then a cache hit), or through CasADi's JIT where the cache cannot be used.
+        Results are identical; without it the interpreted CasADi graph is about 15 times slower.
 
     Notes
     -----

@@ -142,8 +142,10 @@ def as_rows(values, width: int, what: str, names: tuple[str, ...]) -> tuple[np.n
 def _all_met(margins, n: int) -> np.ndarray:
     """(n,) bool: every margin is >= ``-LIMIT_TOLERANCE`` (NaN fails)."""
     met = np.ones(n, dtype=bool)
+    test = np.empty(n, dtype=bool)
     for m in margins:
-        met &= m >= -LIMIT_TOLERANCE
+        np.greater_equal(m, -LIMIT_TOLERANCE, out=test)
+        met &= test
     return met
 
 
