@@ -8,18 +8,19 @@ CasADi ``DM`` conversion and no ``map`` per call.
 
 The shared library is built once with the system C compiler and kept in the cache folder
 (:func:`cache_dir`) under a key of the design's :attr:`~hybrid5.kinematics.Design.digest`, the
-function's name, the CasADi version, the compiler flags and the generated source (so a changed
-formula never reuses an old library). Each entry is ``<name>-<key>.so`` and a JSON record
-holding the library's SHA-256; an entry whose record is missing, whose checksum differs or
-which does not load is rebuilt, never trusted. A build writes in a temporary folder of the
-cache and renames the library into place, so a reader never sees half a file.
+function's name, the CasADi version, the compiler and its flags, the function's serialised
+graph and the loop's text (so a changed formula never reuses an old library). Each entry is
+``<name>-<key>.so`` and a JSON record holding the library's SHA-256; an entry whose record is
+missing, whose checksum differs or which does not load is rebuilt, never trusted. A build
+writes in a temporary folder of the cache and renames the library into place, so a reader
+never sees half a file.
 
 Environment: ``HYBRID5_CACHE`` (the cache folder, default ``$XDG_CACHE_HOME/hybrid5`` or
 ``~/.cache/hybrid5``), ``HYBRID5_COMPILE`` (``0``: never compile, every caller uses its
 uncompiled code; ``1``: build at the first call; unset: build once worth it, see
-:class:`HotFunction`), ``CC`` (the compiler, default ``cc``). Without a working compiler, :func:`load` returns
-None and says so once in a :class:`RuntimeWarning`; callers then use their uncompiled code (the
-same results).
+:class:`HotFunction`), ``CC`` (the compiler, default ``cc``). Without a working compiler,
+:func:`load` returns None and says so once in a :class:`RuntimeWarning`; callers then use
+their uncompiled code (the same results).
 """
 
 from __future__ import annotations
@@ -41,8 +42,8 @@ import numpy as np
 
 from .files import write_json
 
-__all__ = ["FLAGS", "CompiledFunction", "HotFunction", "batch_source", "cache_dir", "compile_enabled",
-           "compiler", "load"]
+__all__ = ["BATCH_LOOP", "FLAGS", "CompiledFunction", "HotFunction", "batch_source", "cache_dir",
+           "compile_enabled", "compiler", "load"]
 
 #: Flags of every cached build (part of the key).
 FLAGS = ("-O2", "-shared", "-fPIC")
@@ -72,41 +73,48 @@ def compiler() -> list[str] | None:
     return argv if shutil.which(argv[0]) else None
 
 
-def batch_source(function: ca.Function, symbol: str) -> str:
-    """C source of ``function`` (named ``symbol``) and of ``int <symbol>_batch(n, in, out)``.
-
-    The loop calls the CasADi-generated ``symbol`` once per row ``i``, with input ``k`` at
-    ``in[k] + i * nnz_in(k)`` and output ``k`` at ``out[k] + i * numel_out(k)`` (outputs
-    made dense); it returns the first nonzero status of a call (0 when every row succeeded).
-    Inputs must be dense.
-    """
-    # common subexpressions eliminated: the AD graphs of the dynamics shrink by ~40 %
-    outputs = [ca.densify(o) for o in function.call(function.sx_in())]
-    renamed = ca.Function(symbol, function.sx_in(), outputs, function.name_in(),
-                          function.name_out(), {"cse": True})
-    gen = ca.CodeGenerator(f"{symbol}.c", {"with_header": False, "casadi_real": "double",
-                                           "casadi_int": "long long int"})
-    gen.add(renamed)
-    offsets_in = ", ".join(str(renamed.nnz_in(k)) for k in range(renamed.n_in()))
-    offsets_out = ", ".join(str(renamed.nnz_out(k)) for k in range(renamed.n_out()))
-    loop = f"""
+#: The loop around a CasADi-generated function (part of the cache key through its text).
+BATCH_LOOP = """
 /* hybrid5: {symbol} over n rows of C-contiguous (n, nnz) arrays */
 int {symbol}_batch(long long int n, const double** in, double** out) {{
   static const long long int nnz_in[] = {{{offsets_in}}};
   static const long long int nnz_out[] = {{{offsets_out}}};
-  const double* arg[{renamed.sz_arg() + 1}];
-  double* res[{renamed.sz_res() + 1}];
-  long long int iw[{renamed.sz_iw() + 1}];
-  double w[{renamed.sz_w() + 1}];
+  const double* arg[{sz_arg}];
+  double* res[{sz_res}];
+  long long int iw[{sz_iw}];
+  double w[{sz_w}];
   long long int i, k;
   for (i = 0; i < n; ++i) {{
-    for (k = 0; k < {renamed.n_in()}; ++k) arg[k] = in[k] + i * nnz_in[k];
-    for (k = 0; k < {renamed.n_out()}; ++k) res[k] = out[k] + i * nnz_out[k];
+    for (k = 0; k < {n_in}; ++k) arg[k] = in[k] + i * nnz_in[k];
+    for (k = 0; k < {n_out}; ++k) res[k] = out[k] + i * nnz_out[k];
     if ({symbol}(arg, res, iw, w, 0)) return 1;
   }}
   return 0;
 }}
 """
+
+
+def batch_source(function: ca.Function, symbol: str) -> str:
+    """C source of ``function`` (named ``symbol``) and of ``int <symbol>_batch(n, in, out)``.
+
+    The loop (:data:`BATCH_LOOP`) calls the CasADi-generated ``symbol`` once per row ``i``, with
+    input ``k`` at ``in[k] + i * nnz_in(k)`` and output ``k`` at ``out[k] + i * numel_out(k)``
+    (outputs made dense); it returns the first nonzero status of a call (0 when every row
+    succeeded). Inputs must be dense.
+    """
+    outputs = [ca.densify(o) for o in function.call(function.sx_in())]
+    # common subexpressions eliminated: the AD graphs of the dynamics shrink by ~40 %
+    renamed = ca.Function(symbol, function.sx_in(), outputs, function.name_in(),
+                          function.name_out(), {"cse": True})
+    gen = ca.CodeGenerator(f"{symbol}.c", {"with_header": False, "casadi_real": "double",
+                                           "casadi_int": "long long int"})
+    gen.add(renamed)
+    loop = BATCH_LOOP.format(
+        symbol=symbol, n_in=renamed.n_in(), n_out=renamed.n_out(),
+        offsets_in=", ".join(str(renamed.nnz_in(k)) for k in range(renamed.n_in())),
+        offsets_out=", ".join(str(renamed.nnz_out(k)) for k in range(renamed.n_out())),
+        sz_arg=renamed.sz_arg() + 1, sz_res=renamed.sz_res() + 1, sz_iw=renamed.sz_iw() + 1,
+        sz_w=renamed.sz_w() + 1)
     return gen.dump() + loop
 
 
@@ -190,10 +198,11 @@ def load(function: ca.Function, digest: str, *, build: bool = True) -> CompiledF
         return None
     name = function.name()
     symbol = f"hybrid5_{name}"
-    source = batch_source(function, symbol)
+    # the serialised graph stands for the source (generating that takes 10-100x longer)
     key = hashlib.sha256(json.dumps({
         "digest": digest, "function": name, "casadi": ca.__version__, "compiler": cc,
-        "flags": FLAGS, "source": hashlib.sha256(source.encode()).hexdigest(),
+        "flags": FLAGS, "graph": hashlib.sha256(function.serialize().encode()).hexdigest(),
+        "loop": hashlib.sha256(BATCH_LOOP.encode()).hexdigest(),
     }, sort_keys=True).encode()).hexdigest()[:24]
     folder = cache_dir()
     library = folder / f"{name}-{key}.so"
@@ -203,7 +212,7 @@ def load(function: ca.Function, digest: str, *, build: bool = True) -> CompiledF
         if loaded is not None or not build:
             return loaded
         try:
-            _build(source, cc, folder, library, record, symbol)
+            _build(batch_source(function, symbol), cc, folder, library, record, symbol)
             return CompiledFunction(function, library, symbol)
         except (OSError, subprocess.CalledProcessError) as err:
             detail = getattr(err, "stderr", "") or err
