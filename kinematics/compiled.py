@@ -280,6 +280,10 @@ class HotFunction:
         self._rows = 0
         self._looked = self._built = False
 
+    def __getstate__(self) -> dict:
+        # a loaded library does not travel: the receiving process looks in its own cache
+        return {**self.__dict__, "compiled": None, "_looked": False, "_built": False}
+
     def __call__(self, *rows: np.ndarray) -> list[np.ndarray]:
         if self.compiled is None and not self._built:
             eager = self.build_after <= self._rows or os.environ.get("HYBRID5_COMPILE") == "1"

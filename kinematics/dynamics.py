@@ -38,7 +38,7 @@ import os
 import tempfile
 import warnings
 from dataclasses import dataclass
-from functools import cache, cached_property
+from functools import cached_property, partial
 from types import SimpleNamespace
 
 import casadi as ca
@@ -345,16 +345,17 @@ class Dynamics:
     def _hot(self, function: ca.Function):
         """Rows in, rows out: the compiled function from the disk cache (:mod:`.compiled`),
         else the CasADi JIT of :func:`compile_function` (or the interpreted graph)."""
-        def fallback(*columns):
-            return self._call(jitted(), *columns)
-
-        @cache
-        def jitted():
-            return compile_function(function, self.jit)
-
+        fallback = partial(self._uncompiled, function.name())
         if not self.jit:
             return fallback
         return compiled.HotFunction(function, f"{self.design.digest}:{self.variant}", fallback)
+
+    def _uncompiled(self, name: str, *columns: np.ndarray) -> list[np.ndarray]:
+        """The symbolic function ``name`` through the JIT (built on first use) or interpreted."""
+        jitted = self.__dict__.setdefault("_jitted", {})
+        if name not in jitted:
+            jitted[name] = compile_function(getattr(self.symbolic, name), self.jit)
+        return self._call(jitted[name], *columns)
 
     @cached_property
     def _id_fn(self):

@@ -3,6 +3,7 @@ the uncompiled code used without a compiler or with ``HYBRID5_COMPILE=0``."""
 
 from __future__ import annotations
 
+import pickle
 import shutil
 import warnings
 
@@ -144,9 +145,13 @@ def test_dynamics_torques_do_not_depend_on_compilation(robot):
     q = robot.ik(np.column_stack([rng.uniform(-0.1, 0.1, (50, 2)), rng.uniform(-0.95, -0.85, 50),
                                   rng.uniform(-0.5, 0.5, (50, 2))]))
     qd, qdd = rng.normal(size=(50, 5)), rng.normal(size=(50, 5))
-    fast = Dynamics(robot).inverse_dynamics(q, qd, qdd)
+    dyn = Dynamics(robot)
+    fast = dyn.inverse_dynamics(q, qd, qdd)
     slow = Dynamics(robot, jit=False).inverse_dynamics(q, qd, qdd)
     assert np.abs(fast - slow).max() < 1e-12 * max(1.0, np.abs(slow).max())
+    # a used Dynamics still pickles (to a worker process): the library is looked up again there
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(dyn)).inverse_dynamics(q, qd, qdd),
+                                  fast)
 
 
 def test_design_digest_is_a_sha256(design):
