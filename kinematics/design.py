@@ -2,9 +2,11 @@
 
 A design file has four tables, ``[geometry]``, ``[limits]``, ``[body]`` and ``[drives]``, plus a
 top-level ``name``. Every key is required, no other key is accepted, and every value is checked
-(finite, positive where a length or mass, ranges with min < max, a reachable workspace). The
-shipped designs live in ``hybrid5/kinematics/designs``; ``Design.load("wu2017")`` reads one by
-name, ``Design.load(path)`` reads any file.
+(finite, within its plausible range of :data:`PLAUSIBLE` so that nothing downstream overflows,
+ranges with min < max, a reachable workspace). The file is UTF-8 text (a leading byte-order mark
+is allowed) of at most :data:`MAX_FILE_BYTES`; numbers are TOML numbers (``1_000`` is 1000, as
+TOML says; digits are ASCII only). The shipped designs live in ``hybrid5/kinematics/designs``;
+``Design.load("wu2017")`` reads one by name, ``Design.load(path)`` reads any file.
 """
 
 from __future__ import annotations
@@ -23,12 +25,39 @@ from .errors import DesignError
 from .files import write_text
 
 N_JOINTS = 5
+#: Largest design file read (bytes): a design is a few kB; anything bigger is not one.
+MAX_FILE_BYTES = 1_000_000
+
+#: Plausible range ``(low, high, unit)`` of every kind of design value. Outside it a value is
+#: refused with its key, its unit and the range: far beyond any real five-axis robot (a 10 m
+#: arm, a 10 t platform, a gear ratio of 10^4) and far from the float limits, so that the
+#: products and powers the kinematics and dynamics form (``N^2 J``, ``m L^2``, ``L^4``) stay
+#: finite for every design that passes. A key that may be zero is ``0`` or within the range.
+PLAUSIBLE: dict[str, tuple[float, float, str]] = {
+    "length": (1e-4, 10.0, "m"),
+    "offset": (1e-4, 10.0, "m"),  # centres of mass from their axis
+    "angle": (-2 * math.pi, 2 * math.pi, "rad"),
+    "cone": (1e-3, math.pi, "rad"),  # and < pi/2, checked with the other limits
+    "mass": (1e-6, 1e4, "kg"),
+    "inertia": (1e-12, 1e3, "kg*m^2"),
+    "gear_ratio": (1e-2, 1e4, "-"),
+    "rotor_inertia": (1e-12, 1.0, "kg*m^2"),
+    "motor_peak_torque": (1e-4, 1e5, "N*m"),
+    "motor_max_speed": (1e-2, 1e5, "rad/s"),
+    "viscous_friction": (1e-12, 1e5, "N*m*s/rad"),
+    "coulomb_friction": (1e-12, 1e5, "N*m"),
+    "max_jerk": (1e-2, 1e10, "rad/s^3"),
+}
 
 
 def _check_real(table: str, key: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise DesignError(f"[{table}] {key} = {value!r}: expected a number")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # a TOML integer beyond any float
+        raise DesignError(f"[{table}] {key} = {str(value)[:12]}... ({len(str(value))} digits): "
+                          "too large for a float") from None
     if not math.isfinite(value):
         raise DesignError(f"[{table}] {key} = {value!r}: must be finite")
     return value
@@ -40,6 +69,17 @@ def _check_positive(table: str, key: str, value: float, *, allow_zero: bool = Fa
         raise DesignError(f"[{table}] {key} = {value!r}: must be {bound}")
 
 
+def _check_plausible(table: str, key: str, value: float, kind: str, *,
+                     allow_zero: bool = False) -> None:
+    """``value`` within ``PLAUSIBLE[kind]`` (or exactly 0 when ``allow_zero``)."""
+    low, high, unit = PLAUSIBLE[kind]
+    if (allow_zero and value == 0.0) or low <= value <= high:
+        return
+    zero = "0 or " if allow_zero else ""
+    raise DesignError(f"[{table}] {key} = {value!r} {unit}: outside the plausible range "
+                      f"{zero}{low:g} .. {high:g} {unit}")
+
+
 @dataclass(frozen=True)
 class _Table:
     """A flat table of named reals; subclasses list which may be zero."""
@@ -47,6 +87,9 @@ class _Table:
     table: ClassVar[str] = ""
     may_be_zero: ClassVar[frozenset[str]] = frozenset()
     may_be_negative: ClassVar[frozenset[str]] = frozenset()
+    #: The :data:`PLAUSIBLE` kind of each key; the others are of ``default_kind``.
+    kinds: ClassVar[dict[str, str]] = {}
+    default_kind: ClassVar[str] = "length"
 
     @classmethod
     def from_dict(cls, data: Any):
@@ -64,6 +107,8 @@ class _Table:
             value = _check_real(cls.table, name, data[name])
             if name not in cls.may_be_negative:
                 _check_positive(cls.table, name, value, allow_zero=name in cls.may_be_zero)
+            _check_plausible(cls.table, name, value, cls.kinds.get(name, cls.default_kind),
+                             allow_zero=name in cls.may_be_zero)
             values[name] = value
         return cls(**values)
 
@@ -102,6 +147,8 @@ class JointLimits(_Table):
     """
 
     table: ClassVar[str] = "limits"
+    default_kind: ClassVar[str] = "angle"
+    kinds: ClassVar[dict[str, str]] = {"cone": "cone"}
     may_be_negative: ClassVar[frozenset[str]] = frozenset(
         {"theta_min", "theta_max", "alpha_min", "alpha_max"}
     )
@@ -121,6 +168,11 @@ class Body(_Table):
     """Body model for the dynamics (kg, m, kg·m²); see ``docs/conventions.md``."""
 
     table: ClassVar[str] = "body"
+    default_kind: ClassVar[str] = "mass"
+    kinds: ClassVar[dict[str, str]] = {
+        "arm_com": "offset", "swing_com": "offset", "tool_com": "offset",
+        "arm_inertia_com": "inertia", "swing_inertia_com": "inertia",
+        "tool_inertia_axial": "inertia", "tool_inertia_transverse": "inertia"}
     may_be_zero: ClassVar[frozenset[str]] = frozenset(
         {"elbow_mass", "payload_mass", "arm_inertia_com", "swing_inertia_com",
          "tool_inertia_axial", "tool_inertia_transverse", "swing_com", "tool_com", "arm_com"}
@@ -191,6 +243,7 @@ class Drives:
                 name = f"{key}[{j}] ({JOINT_NAMES[j]})"
                 value = _check_real("drives", name, item)
                 _check_positive("drives", name, value, allow_zero=key in _DRIVE_MAY_BE_ZERO)
+                _check_plausible("drives", name, value, key, allow_zero=key in _DRIVE_MAY_BE_ZERO)
                 arr[j] = value
             arr.setflags(write=False)
             values[key] = arr
@@ -257,8 +310,11 @@ class Design:
         if missing:
             raise DesignError(f"{source}: missing key(s) {missing}")
         name = data["name"]
-        if not isinstance(name, str) or not name:
+        if not isinstance(name, str) or not name.strip():
             raise DesignError(f"{source}: name = {name!r}: expected a non-empty string")
+        if len(name) > 200 or not name.isprintable():
+            raise DesignError(f"{source}: name = {name[:40]!r}...: expected at most 200 printable "
+                              "characters (it names the design in every output)")
         try:
             parts = {key: table.from_dict(data[key]) for key, table in cls._TABLES.items()}
         except DesignError as err:
@@ -279,15 +335,27 @@ class Design:
                     f"name; shipped designs are {cls.shipped()}"
                 )
             return cls.from_toml(shipped.read_text(), source=f"design {name_or_path!r}")
+        if not str(name_or_path).strip():
+            raise DesignError("design: empty name; give a shipped design name or a file path")
+        if path.is_dir():
+            raise DesignError(f"design file {str(path)!r} is a folder, not a design file")
         if not path.is_file():
             raise DesignError(f"design file {str(path)!r} does not exist")
-        return cls.from_toml(path.read_text(), source=str(path))
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise DesignError(f"design file {str(path)!r}: {path.stat().st_size} bytes, more than "
+                              f"the {MAX_FILE_BYTES} of any design file; not a design")
+        try:
+            text = path.read_bytes().decode("utf-8-sig")
+        except UnicodeDecodeError as err:
+            raise DesignError(f"design file {str(path)!r}: not UTF-8 text ({err.reason} at byte "
+                              f"{err.start}); a design is a TOML text file") from None
+        return cls.from_toml(text, source=str(path))
 
     @classmethod
     def from_toml(cls, text: str, *, source: str = "<toml>") -> Design:
-        """Parse and validate a design from TOML text."""
+        """Parse and validate a design from TOML text (a leading byte-order mark is ignored)."""
         try:
-            data = tomllib.loads(text)
+            data = tomllib.loads(text.removeprefix("\ufeff"))
         except tomllib.TOMLDecodeError as err:
             raise DesignError(f"{source}: not valid TOML: {err}") from None
         return cls.from_dict(data, source=source)

@@ -13,7 +13,11 @@ A *sweep* is a list of picklable chunk specifications and a top-level function
    leaves only complete chunk files behind.
 
 Running the same sweep again after an interruption therefore computes exactly the missing chunks:
-nothing already saved is computed twice and nothing saved is lost. :func:`load_chunks` reads the
+nothing already saved is computed twice and nothing saved is lost. A chunk file that cannot be
+read back (truncated or damaged by something else than the sweep) is reported with a
+:class:`DamagedChunkWarning`, removed and computed again. The work folder is created only once
+the cluster is up (a bad ``n_workers`` or a dead scheduler leaves nothing behind), and removed
+again if the call that created it fails before saving any chunk. :func:`load_chunks` reads the
 results back in chunk order; :func:`run_and_load` does both. The workspace and cycle-time maps
 (:mod:`.workspace`, :mod:`.cyclemap`) and the synthesis sweeps are built on it; any other study
 with independent chunks can be.
@@ -26,9 +30,12 @@ import hashlib
 import json
 import os
 import re
+import shutil
 import tempfile
 import threading
 import time
+import warnings
+import zipfile
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,6 +58,10 @@ class SweepError(Hybrid5Error, RuntimeError):
     """A sweep cannot start or cannot go on: unreachable scheduler, foreign work folder."""
 
 
+class DamagedChunkWarning(UserWarning):
+    """A saved chunk file could not be read back; it is removed and computed again."""
+
+
 @dataclass(frozen=True)
 class SweepReport:
     """What one call of :func:`run_sweep` did.
@@ -67,6 +78,8 @@ class SweepReport:
         Chunks whose files were already there (from an earlier, interrupted run).
     seconds : float
         Wall time of the call, cluster start included.
+    damaged : tuple of int
+        Chunks whose files were there but unreadable (removed and computed again).
     """
 
     workdir: Path
@@ -74,6 +87,7 @@ class SweepReport:
     computed: tuple[int, ...]
     reused: tuple[int, ...]
     seconds: float
+    damaged: tuple[int, ...] = ()
 
 
 _THREAD = threading.local()
@@ -146,42 +160,100 @@ def _write_npz_atomic(path: Path, arrays: dict[str, np.ndarray]) -> None:
         np.savez(handle, **arrays)
 
 
-def prepare_workdir(workdir: str | Path, stamp: str, n_chunks: int) -> list[int]:
+def chunk_is_readable(path: Path) -> bool:
+    """Whether a saved chunk file is a complete ``.npz`` (every member's CRC checked)."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return archive.testzip() is None and bool(archive.namelist())
+    except (OSError, zipfile.BadZipFile, EOFError, ValueError):
+        return False
+
+
+def prepare_workdir(workdir: str | Path, stamp: str, n_chunks: int, *,
+                    create: bool = True) -> list[int]:
     """Create or check the work folder; return the indices of the chunks already saved.
+
+    A chunk file that is not readable (:func:`chunk_is_readable`) is reported with a
+    :class:`DamagedChunkWarning` and removed, so that it is computed again.
 
     Parameters
     ----------
     workdir : path
-        Folder for the manifest and the chunk files; created if missing.
+        Folder for the manifest and the chunk files; created if missing (with ``create``).
     stamp : str
         The sweep's fingerprint (:func:`fingerprint`).
     n_chunks : int
         Number of chunks (also recorded in, and checked against, the manifest).
+    create : bool
+        Create the folder and its manifest when missing; with ``False`` only check an existing
+        one (a missing folder has no chunk).
 
     Raises
     ------
     SweepError
-        The folder holds the manifest of another sweep (different fingerprint or chunk count).
+        The folder holds the manifest of another sweep (different fingerprint or chunk count),
+        or is not a folder.
     """
+    return _check_workdir(workdir, stamp, n_chunks, create=create)[0]
+
+
+def _check_workdir(workdir: str | Path, stamp: str, n_chunks: int, *,
+                   create: bool) -> tuple[list[int], list[int]]:
+    """:func:`prepare_workdir`, also returning the damaged (removed) chunks."""
     workdir = Path(workdir)
-    workdir.mkdir(parents=True, exist_ok=True)
+    if workdir.exists() and not workdir.is_dir():
+        raise SweepError(f"work folder {str(workdir)!r} exists and is not a folder")
     manifest = workdir / MANIFEST
     wanted = {"fingerprint": stamp, "n_chunks": int(n_chunks)}
     if manifest.exists():
         try:
             found = json.loads(manifest.read_text())
-        except json.JSONDecodeError as err:
+        except (json.JSONDecodeError, UnicodeDecodeError) as err:
             raise SweepError(f"work folder {str(workdir)!r}: {MANIFEST} is not valid JSON "
                              f"({err}); remove the folder to start afresh") from None
         if found != wanted:
+            found = found if isinstance(found, dict) else {}
             raise SweepError(
                 f"work folder {str(workdir)!r} holds chunks of another sweep (fingerprint "
                 f"{str(found.get('fingerprint'))[:12]}..., {found.get('n_chunks')} chunks; this "
                 f"one is {stamp[:12]}..., {n_chunks} chunks): remove the folder or choose "
                 f"another output")
-    else:
+    elif create:
+        workdir.mkdir(parents=True, exist_ok=True)
         write_json(manifest, wanted)
-    return [i for i in range(n_chunks) if chunk_path(workdir, i).exists()]
+    else:
+        return [], []
+    done, damaged = [], []
+    for i in range(n_chunks):
+        path = chunk_path(workdir, i)
+        if not path.exists():
+            continue
+        if chunk_is_readable(path):
+            done.append(i)
+        else:
+            warnings.warn(f"work folder {str(workdir)!r}: {path.name} is damaged (truncated or "
+                          f"not an .npz file); computing chunk {i} again", DamagedChunkWarning,
+                          stacklevel=3)
+            path.unlink()
+            damaged.append(i)
+    return done, damaged
+
+
+def check_workers(n_workers: int | None) -> int:
+    """The LocalCluster's worker count: ``n_workers``, default ``min(2, cpu count)``.
+
+    Raises
+    ------
+    InvalidInputError
+        Not an integer within 1 .. 4 x the CPU count (more processes than that only compete).
+    """
+    cpus = os.cpu_count() or 1
+    if n_workers is None:
+        return min(2, cpus)
+    if isinstance(n_workers, bool) or not isinstance(n_workers, int) or not 1 <= n_workers <= 4 * cpus:
+        raise InvalidInputError(f"n_workers = {n_workers!r}: must be an integer within 1 .. "
+                                f"{4 * cpus} (4 x the {cpus} CPUs of this machine)")
+    return n_workers
 
 
 @contextlib.contextmanager
@@ -204,7 +276,7 @@ def dask_client(scheduler: str | None = None, *, n_workers: int | None = None,
     Raises
     ------
     InvalidInputError
-        Malformed address or ``n_workers < 1``.
+        Malformed address or ``n_workers`` outside :func:`check_workers`' range.
     SweepError
         No scheduler answers at the address within ``connect_timeout`` seconds.
     """
@@ -223,10 +295,7 @@ def dask_client(scheduler: str | None = None, *, n_workers: int | None = None,
         finally:
             client.close()
         return
-    if n_workers is None:
-        n_workers = min(2, os.cpu_count() or 1)
-    if isinstance(n_workers, bool) or not isinstance(n_workers, int) or n_workers < 1:
-        raise InvalidInputError(f"n_workers = {n_workers!r}: must be an integer >= 1")
+    n_workers = check_workers(n_workers)
     # no dashboard; the scheduler's small HTTP server on a free port (8787 may be taken)
     local = {"host": "127.0.0.1"} if processes else {}  # threads talk in-process (inproc://)
     with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=processes,
@@ -272,36 +341,47 @@ def run_sweep(function: Callable[[Any], dict[str, np.ndarray]], specs: Sequence[
     Raises
     ------
     SweepError, InvalidInputError
-        Before any work: foreign work folder, bad scheduler address, unreachable scheduler.
+        Before any work, leaving no work folder behind: foreign work folder, bad scheduler
+        address, unreachable scheduler, bad ``n_workers``.
     """
     start = time.perf_counter()
     specs = list(specs)
     if not specs:
         raise InvalidInputError("specs: a sweep needs at least one chunk")
     workdir = Path(workdir)
-    done = prepare_workdir(workdir, stamp, len(specs))
+    existed = workdir.exists()
+    done, damaged = _check_workdir(workdir, stamp, len(specs), create=False)
     pending = [i for i in range(len(specs)) if i not in set(done)]
     computed: list[int] = []
     if pending:
+        if client is None and scheduler is None:
+            check_workers(n_workers)
         with contextlib.ExitStack() as stack:
             if client is None:
                 client = stack.enter_context(
                     dask_client(scheduler, n_workers=n_workers, processes=processes))
-            computed = _run_pending(client, function, specs, pending, workdir, progress,
-                                    description, len(done), on_saved)
+            prepare_workdir(workdir, stamp, len(specs))
+            try:
+                computed = _run_pending(client, function, specs, pending, workdir, progress,
+                                        description, len(done), on_saved, computed)
+            except BaseException:
+                if not existed and not computed:  # nothing to resume from: leave no folder
+                    shutil.rmtree(workdir, ignore_errors=True)
+                raise
     return SweepReport(workdir=workdir, n_chunks=len(specs), computed=tuple(computed),
-                       reused=tuple(done), seconds=time.perf_counter() - start)
+                       reused=tuple(done), seconds=time.perf_counter() - start,
+                       damaged=tuple(damaged))
 
 
 def _run_pending(client, function, specs, pending, workdir, progress, description, n_done,
-                 on_saved) -> list[int]:
+                 on_saved, computed: list[int]) -> list[int]:
+    """Submit the pending chunks, save each as it finishes; appends to ``computed``."""
     from distributed import as_completed
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 
     futures = {client.submit(function, specs[i], key=f"{description}-{workdir.name}-{i}-"
                              f"{os.getpid()}-{time.monotonic_ns()}", pure=False): i
                for i in pending}
-    computed = []
     bar = Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                    TimeElapsedColumn(), disable=not progress, transient=False)
     try:
@@ -332,8 +412,13 @@ def load_chunks(workdir: str | Path, n_chunks: int) -> list[dict[str, np.ndarray
         if not path.exists():
             raise SweepError(f"work folder {str(workdir)!r}: chunk {i} ({path.name}) is missing; "
                              f"run the sweep again to compute it")
-        with np.load(path) as data:
-            out.append({k: data[k] for k in data.files})
+        try:
+            with np.load(path) as data:
+                out.append({k: data[k] for k in data.files})
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
+            raise SweepError(f"work folder {str(workdir)!r}: {path.name} cannot be read "
+                             f"({type(err).__name__}: {err}); run the sweep again to compute "
+                             f"it anew") from None
     return out
 
 

@@ -7,8 +7,14 @@ Every command follows the same rules, so that scripts can rely on them:
 * Exit codes: :data:`EXIT_OK` (0) success, :data:`EXIT_BAD_INPUT` (2) bad input or usage
   (malformed file, non-finite value, unknown design...), :data:`EXIT_UNREACHABLE` (3) a pose or
   joint vector is outside the workspace.
-* Nothing partial is ever written: output goes to a temporary file in the target folder that is
-  renamed onto the target only once complete (:func:`write_atomic`).
+* Nothing partial is ever written: every output path is checked before any work
+  (:func:`check_output_file`, :func:`check_output_folder`) and output goes to a temporary file in
+  the target folder that is renamed onto the target only once complete (:func:`write_atomic`).
+* What a number is (:func:`parse_number`, the :func:`number` option parser): ASCII decimal
+  notation, finite, within the option's plausible range; docs/conventions.md, "Numbers".
+* Work that would not fit the machine is refused before it starts (:func:`check_cost`): memory
+  beyond the RAM available now, or a run longer than :data:`LONG_SECONDS` without
+  ``--allow-long``.
 """
 
 from __future__ import annotations
@@ -18,6 +24,10 @@ import csv
 import inspect
 import io
 import math
+import os
+import re
+import tempfile
+import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,6 +54,9 @@ COLUMN_KINDS = {
     "x": "length", "y": "length", "z": "length",
     "theta1": "angle", "theta2": "angle", "theta3": "angle", "alpha": "angle", "beta": "angle",
 }
+#: Plausible range (SI) of a value of each kind given on the command line or in a CSV file: a
+#: tool position within 10 m of the base, an angle within one turn each way.
+KIND_RANGES = {"length": (-10.0, 10.0), "angle": (-2 * math.pi, 2 * math.pi)}
 
 DesignOption = Annotated[str, typer.Option(
     "--design", metavar="NAME|PATH",
@@ -52,6 +65,8 @@ MmOption = Annotated[bool, typer.Option("--mm", help="Lengths in mm, input and o
 DegOption = Annotated[bool, typer.Option(
     "--deg", help="Angles in degrees, input and output (default rad).")]
 JsonOption = Annotated[bool, typer.Option("--json", help="Machine-readable JSON output.")]
+AllowLongOption = Annotated[bool, typer.Option(
+    "--allow-long", help="Run even when the estimate says it takes more than an hour.")]
 
 
 class CliError(Exception):
@@ -138,24 +153,231 @@ class Units:
         return {"length": self.unit("length"), "angle": self.unit("angle")}
 
 
-def parse_number(text: str, what: str) -> float:
-    """A finite float from a command-line or CSV field; :class:`CliError` naming it otherwise."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise CliError(f"{what} = {text!r}: not a number") from None
+#: A number on the command line or in a CSV field: ASCII decimal notation, as in ``-0.85``,
+#: ``1e-3``, ``.5``, ``+2.``; no digit separators, no other digits, no ``nan``/``inf``/hex.
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_INTEGER = re.compile(r"[+-]?[0-9]+")
+
+
+def _not_a_number(text: str, what: str, expected: str) -> CliError:
+    if "_" in text and _NUMBER.fullmatch(text.strip().replace("_", "")):
+        why = f"digit separators '_' are not accepted, write {text.strip().replace('_', '')}"
+    elif not text.isascii():
+        why = "only the ASCII digits 0-9 are accepted"
+    elif text.strip().lower().lstrip("+-") in ("nan", "inf", "infinity"):
+        return CliError(f"{what} = {text!r}: must be a finite number")
+    else:
+        why = f"expected {expected}"
+    return CliError(f"{what} = {text!r}: not a number ({why})")
+
+
+def check_range(what: str, value: float, low: float | None = None, high: float | None = None,
+                unit: str = "", *, scale: float = 1.0) -> float:
+    """``value`` (display units, ``scale`` display units per SI unit) within ``[low, high]``
+    (SI); returns it in SI. :class:`CliError` naming ``what``, the value and the range in the
+    display unit otherwise."""
+    si = value / scale
+    if (low is None or si >= low) and (high is None or si <= high):
+        return si
+    shown = f" {unit}" if unit else ""
+    if high is None:
+        bound = f">= {low * scale:g}{shown}"
+    elif low is None:
+        bound = f"<= {high * scale:g}{shown}"
+    else:
+        bound = f"within {low * scale:g} .. {high * scale:g}{shown}"
+    raise CliError(f"{what} = {value:g}{shown}: outside the plausible range, must be {bound}")
+
+
+def parse_number(text: str, what: str, low: float | None = None, high: float | None = None,
+                 unit: str = "") -> float:
+    """A finite float from a command-line or CSV field, optionally within ``[low, high]``.
+
+    Surrounding spaces are ignored; the rest must be ASCII decimal notation (``_NUMBER``).
+
+    Raises
+    ------
+    CliError
+        Code 2, naming ``what``, the text and why (a digit separator, a non-ASCII digit,
+        non-finite, beyond the float range, outside the range).
+    """
+    if not _NUMBER.fullmatch(text.strip()):
+        raise _not_a_number(text, what, "a decimal number such as -0.85 or 1e-3")
+    value = float(text)
     if not math.isfinite(value):
-        raise CliError(f"{what} = {text!r}: must be a finite number")
+        raise CliError(f"{what} = {text!r}: beyond the range of a float (about 1.8e308)")
+    return check_range(what, value, low, high, unit)
+
+
+def parse_integer(text: str, what: str, low: int | None = None, high: int | None = None) -> int:
+    """An integer from a command-line field (ASCII digits), optionally within ``[low, high]``."""
+    if not _INTEGER.fullmatch(text.strip()):
+        raise _not_a_number(text, what, "a whole number such as 200")
+    value = int(text)
+    if (low is not None and value < low) or (high is not None and value > high):
+        bound = (f">= {low}" if high is None else f"<= {high}" if low is None
+                 else f"within {low} .. {high}")
+        digits = text.strip()
+        shown = digits if len(digits) < 30 else f"{digits[:12]}... ({len(digits)} digits)"
+        raise CliError(f"{what} = {shown}: outside the plausible range, must be {bound}")
     return value
 
 
-def parse_values(texts: Sequence[str | None], labels: Sequence[str]) -> np.ndarray:
-    """The positional values of a command as a ``(k,)`` array; all must be given and finite."""
+def number(low: float | None = None, high: float | None = None, unit: str = "", *,
+           integer: bool = False):
+    """A typer ``parser=`` for a numeric option: :func:`parse_number` (or
+    :func:`parse_integer`) with the option's plausible range; a failure is a usage error
+    (exit 2) naming the option. Ranges of options whose unit follows ``--mm`` are checked by
+    the command instead (:func:`check_range`), after the unit is known."""
+    def parse(value):
+        if isinstance(value, int | float) and not isinstance(value, bool):  # a default
+            return value
+        try:
+            if integer:
+                return parse_integer(value, "value", low, high)
+            return parse_number(value, "value", low, high, unit)
+        except CliError as err:
+            raise typer.BadParameter(str(err).removeprefix("value = ")) from None
+    return parse
+
+
+def output_path(value) -> Path:
+    """A typer ``parser=`` for an output path: any non-blank text."""
+    if isinstance(value, Path):
+        return value
+    if not str(value).strip():
+        raise typer.BadParameter("empty path; give a file or folder name")
+    if not str(value).isprintable():
+        raise typer.BadParameter(f"{str(value)!r}: a path of printable characters only")
+    return Path(value)
+
+
+def _check_writable_folder(folder: Path, what: str) -> None:
+    if not folder.is_dir():
+        raise CliError(f"{what}: folder {str(folder)!r} does not exist")
+    try:  # a real file, not os.access: also catches read-only mounts, /proc and the like
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as err:
+        raise CliError(f"{what}: cannot write in folder {str(folder)!r} "
+                       f"({err.strerror or err})") from None
+
+
+def check_output_file(path: Path, what: str, *, suffix: str | None = None) -> Path:
+    """Before any work: ``path`` can be written (a file name, not a folder, its folder exists
+    and is writable; with ``suffix``, ending in it). Returns ``path``; :class:`CliError` (2)."""
+    path = Path(path)
+    if suffix is not None and path.suffix != suffix:
+        raise CliError(f"{what} {str(path)!r}: expected a file name ending in {suffix}")
+    if path.is_dir() or not path.name:
+        raise CliError(f"{what} {str(path)!r} is a folder; give a file name")
+    if path.exists() and not path.is_file():
+        raise CliError(f"{what} {str(path)!r} exists and is not a regular file")
+    _check_writable_folder(path.parent, what)
+    return path
+
+
+def check_output_folder(path: Path, what: str) -> Path:
+    """Before any work: ``path`` is a writable folder, or a new one in a writable folder
+    (created later, by the writer). Returns ``path``; :class:`CliError` (2) otherwise."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise CliError(f"{what} {str(path)!r} exists and is not a folder")
+    _check_writable_folder(path if path.exists() else path.parent, what)
+    return path
+
+
+def check_distinct(*targets: tuple[str, Path]) -> None:
+    """Output targets ``(option, path)`` that must not name the same file."""
+    seen: dict[Path, str] = {}
+    for what, path in targets:
+        key = Path(os.path.abspath(path))
+        if key in seen:
+            raise CliError(f"{what} and {seen[key]} name the same path {str(path)!r}")
+        seen[key] = what
+
+
+#: Runs estimated longer than this (s) need ``--allow-long``.
+LONG_SECONDS = 3600.0
+#: Largest share of the RAM available now that one run may plan to use.
+MEMORY_SHARE = 0.5
+
+
+def available_memory() -> int:
+    """Bytes of RAM available now (``psutil.virtual_memory().available``)."""
+    import psutil
+
+    return int(psutil.virtual_memory().available)
+
+
+def check_cost(what: str, *, memory: float, seconds: float, allow_long: bool,
+               hint: str) -> None:
+    """Refuse, before allocating, work that would not fit the machine.
+
+    Parameters
+    ----------
+    what : str
+        The work in the user's words (``"the map at --resolution 0.001 m (2.7e9 nodes)"``).
+    memory : float
+        Estimated peak memory (bytes); refused above :data:`MEMORY_SHARE` of
+        :func:`available_memory`, with no override.
+    seconds : float
+        Estimated wall time on this machine; refused above :data:`LONG_SECONDS` unless
+        ``allow_long``.
+    hint : str
+        How to make it smaller (``"use a coarser --resolution"``).
+    """
+    budget = MEMORY_SHARE * available_memory()
+    if not memory <= budget:
+        raise CliError(f"{what} needs about {_bytes(memory)} of memory, more than "
+                       f"{MEMORY_SHARE:.0%} of the {_bytes(budget / MEMORY_SHARE)} available on "
+                       f"this machine; {hint}")
+    if not seconds <= LONG_SECONDS and not allow_long:
+        raise CliError(f"{what} would take about {_duration(seconds)} on this machine; {hint}, "
+                       f"or pass --allow-long to run it anyway")
+
+
+def _bytes(n: float) -> str:
+    for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n / 1e3:.3g} kB"
+
+
+def _duration(seconds: float) -> str:
+    if seconds >= 86400 * 365:
+        return f"{seconds / (86400 * 365):.3g} years"
+    if seconds >= 86400:
+        return f"{seconds / 86400:.3g} days"
+    return f"{seconds / 3600:.3g} h"
+
+
+def parse_values(texts: Sequence[str | None], labels: Sequence[str],
+                 kinds: Sequence[str] | None = None, units: Units | None = None) -> np.ndarray:
+    """The positional values of a command as a ``(k,)`` array (display units); all must be
+    given and finite, and with ``kinds`` within their :data:`KIND_RANGES` (in ``units``)."""
     missing = [n for n, t in zip(labels, texts, strict=True) if t is None]
     if missing:
         raise CliError(f"missing value(s) {' '.join(missing)}: give all of {' '.join(labels)}, "
                        f"or --in FILE")
-    return np.array([parse_number(t, n) for n, t in zip(labels, texts, strict=True)])
+    values = np.array([parse_number(t, n) for n, t in zip(labels, texts, strict=True)])
+    if kinds is not None:
+        check_kinds(values[None, :], labels, kinds, units or Units())
+    return values
+
+
+def check_kinds(table: np.ndarray, labels: Sequence[str], kinds: Sequence[str], units: Units,
+                rows: Sequence[str] | None = None) -> None:
+    """Every value of the ``(N, k)`` display-unit ``table`` within :data:`KIND_RANGES` of its
+    column's kind; :class:`CliError` naming the first value outside (``rows[i]`` names row i)."""
+    for c, (label, kind) in enumerate(zip(labels, kinds, strict=True)):
+        low, high = KIND_RANGES[kind]
+        scale = units.scale(kind)
+        bad = np.flatnonzero(~((table[:, c] >= low * scale) & (table[:, c] <= high * scale)))
+        if bad.size:
+            where = f"{rows[bad[0]]}, " if rows is not None else ""
+            check_range(f"{where}{label}", float(table[bad[0], c]), low, high, units.unit(kind),
+                        scale=scale)
 
 
 def accepted_headers(names: Sequence[str], units: Units) -> list[str]:
@@ -218,6 +440,9 @@ def read_csv_table(path: Path, names: Sequence[str], units: Units) -> np.ndarray
         for c, name in enumerate(names):
             table[r, c] = parse_number(fields[index[name]].strip(),
                                        f"{path} line {line}, column {header[index[name]]!r}")
+    check_kinds(table, [f"column {header[index[n]]!r}" for n in names],
+                [COLUMN_KINDS[n] for n in names], units,
+                rows=[f"{path} line {line}" for line, _ in rows])
     return table
 
 
@@ -255,3 +480,28 @@ def write_atomic(path: Path, text: str) -> Path:
     if not path.parent.is_dir():
         raise CliError(f"output folder {str(path.parent)!r} of {str(path)!r} does not exist")
     return files.write_text(path, text)
+
+
+@contextlib.contextmanager
+def working(message: str) -> Iterator[None]:
+    """Show that a long step runs: ``message ...`` on stderr, then, on a terminal, a spinner
+    with the elapsed time while it runs and ``message: done in T s`` (or ``failed after``) at
+    the end. Off a terminal only the first line, so that logs and tests stay deterministic."""
+    from rich.console import Console
+    from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+    console = Console(stderr=True, highlight=False)
+    start = time.perf_counter()
+    console.print(f"{message} ...", markup=False, soft_wrap=True)
+    ok = False
+    try:
+        with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
+                      console=console, transient=True, disable=not console.is_terminal) as bar:
+            bar.add_task("running", total=None)
+            yield
+        ok = True
+    finally:
+        if console.is_terminal:
+            state = "done in" if ok else "failed after"
+            console.print(f"{message}: {state} {time.perf_counter() - start:.1f} s",
+                          markup=False, soft_wrap=True)

@@ -32,6 +32,7 @@ from .common import (
     JsonOption,
     MmOption,
     Units,
+    check_output_file,
     csv_text,
     exit_on_error,
     format_number,
@@ -39,6 +40,7 @@ from .common import (
     json_number,
     json_text,
     load_robot,
+    output_path,
     parse_values,
     read_csv_table,
     write_atomic,
@@ -92,9 +94,11 @@ def _run(problem: _Problem, values, design: str, mm: bool, deg: bool, as_json: b
             raise CliError("give either the five values or --in FILE, not both")
         if infile is None and outfile is not None:
             raise CliError("--out needs --in FILE (a single result goes to stdout)")
+        if outfile is not None:
+            check_output_file(outfile, "--out")
         robot = load_robot(design)
         if infile is None:
-            shown = parse_values(values, problem.labels)[None, :]
+            shown = parse_values(values, problem.labels, _kinds(problem.in_names), units)[None, :]
         else:
             shown = read_csv_table(infile, problem.in_names, units)
         rows = units.to_si(shown, _kinds(problem.in_names))
@@ -218,7 +222,7 @@ InOption = Annotated[Path | None, typer.Option(
     "--in", metavar="FILE", help="Batch input: a CSV file with a header (see below).",
     show_default=False)]
 OutOption = Annotated[Path | None, typer.Option(
-    "--out", metavar="FILE",
+    "--out", metavar="FILE", parser=output_path,
     help="Batch output file (CSV, or JSON with --json), written atomically; default stdout.",
     show_default=False)]
 #: The IK branches of :class:`~hybrid5.kinematics.Robot`, as a choice on the command line.

@@ -9,7 +9,6 @@ are checked before any solve, so that a bad value costs nothing and writes nothi
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 from typing import Annotated
 
@@ -25,17 +24,31 @@ from . import app
 from .common import (
     EXIT_OK,
     EXIT_UNREACHABLE,
+    AllowLongOption,
     CliError,
     DesignOption,
+    check_cost,
+    check_output_file,
+    check_output_folder,
     exit_on_error,
     help_text,
     load_robot,
+    number,
+    output_path,
     parse_number,
+    working,
 )
 from .topp import EXIT_INFEASIBLE, EXIT_SOLVER
 
 #: Files written into ``--plots DIR``.
 PLOT_NAMES = ("smoothness_price.png", "smoothness_profiles.png")
+
+#: Plausible range of a --jerk-scales factor.
+SCALE_RANGE = (1e-4, 1e4)
+#: Estimated cost of one gridpoint of one jerk-limited solve: seconds (docs/cli.md: eight
+#: factors on 200 gridpoints take about 16 s) and peak bytes of the NLP (IPOPT's sparse
+#: factorisation of a banded KKT system).
+GRIDPOINT_SECONDS, GRIDPOINT_BYTES = 0.01, 2e5
 
 SMOOTHNESS_EXIT_HELP = (
     "Exit codes: 0 success; 2 bad input (an option's value, the design, an output path; nothing "
@@ -46,7 +59,8 @@ SMOOTHNESS_EXIT_HELP = (
 
 def parse_scales(texts: list[str] | None) -> tuple[float, ...]:
     """The ``--jerk-scales`` factors: comma- or space-separated, the option may be repeated;
-    each finite and > 0, none twice. Default :data:`~hybrid5.studies.smoothness.DEFAULT_JERK_SCALES`."""
+    each finite and within :data:`SCALE_RANGE`, none twice. Default
+    :data:`~hybrid5.studies.smoothness.DEFAULT_JERK_SCALES`."""
     if not texts:
         return sm.DEFAULT_JERK_SCALES
     items = [t for text in texts for t in text.replace(",", " ").split()]
@@ -54,41 +68,11 @@ def parse_scales(texts: list[str] | None) -> tuple[float, ...]:
         raise CliError(f"--jerk-scales {' '.join(map(repr, texts))}: no factor given")
     scales = []
     for item in items:
-        k = parse_number(item, "--jerk-scales factor")
-        if k <= 0.0:
-            raise CliError(f"--jerk-scales factor = {item!r}: must be > 0 (a factor of the "
-                           "design's max_jerk)")
+        k = parse_number(item, "--jerk-scales factor", *SCALE_RANGE)
         if k in scales:
             raise CliError(f"--jerk-scales factor = {item!r}: given twice")
         scales.append(k)
     return tuple(scales)
-
-
-def check_out(out: Path) -> None:
-    """``--out``: a ``.nc`` file in an existing, writable folder, not a folder itself."""
-    if out.suffix != ".nc":
-        raise CliError(f"--out {str(out)!r}: expected a netCDF file name ending in .nc")
-    if out.is_dir():
-        raise CliError(f"--out {str(out)!r} is a folder; give a file name")
-    if not out.parent.is_dir():
-        raise CliError(f"--out: output folder {str(out.parent)!r} does not exist")
-    if not os.access(out.parent, os.W_OK):
-        raise CliError(f"--out: output folder {str(out.parent)!r} is not writable")
-
-
-def check_plots(plots: Path) -> None:
-    """``--plots``: an existing writable folder, or a new one in an existing writable folder."""
-    if plots.exists():
-        if not plots.is_dir():
-            raise CliError(f"--plots {str(plots)!r} exists and is not a folder")
-        folder = plots
-    else:
-        folder = plots.parent
-        if not folder.is_dir():
-            raise CliError(f"--plots {str(plots)!r}: its parent folder {str(folder)!r} does not "
-                           "exist")
-    if not os.access(folder, os.W_OK):
-        raise CliError(f"--plots: folder {str(folder)!r} is not writable")
 
 
 def table_text(runs: sm.SmoothnessRuns) -> str:
@@ -125,7 +109,7 @@ def profile_scale(scales) -> float:
 def smoothness(
     design: DesignOption = "wu2017",
     center: Annotated[tuple[float, float, float] | None, typer.Option(
-        "--center", metavar="X Y Z",
+        "--center", metavar="X Y Z", parser=number(-10.0, 10.0, "m"),
         help="Cycle centre at the tool tip (m); default 0 0 -0.85.", show_default=False)] = None,
     jerk_scales: Annotated[list[str] | None, typer.Option(
         "--jerk-scales", metavar="K[,K...]",
@@ -133,20 +117,23 @@ def smoothness(
         "comma-separated or the option repeated; default "
         f"{','.join(f'{k:g}' for k in sm.DEFAULT_JERK_SCALES)}.", show_default=False)] = None,
     dwell: Annotated[float, typer.Option(
-        "--dwell", metavar="S", help="Dwell at pick and at place (s, >= 0).")] = sm.DEFAULT_DWELL,
+        "--dwell", metavar="S", parser=number(0.0, 3600.0, "s"),
+        help="Dwell at pick and at place (s, 0 .. 3600).")] = sm.DEFAULT_DWELL,
     gridpoints: Annotated[int, typer.Option(
-        "--gridpoints", metavar="N",
+        "--gridpoints", metavar="N", parser=number(20, 10**6, integer=True),
         help="Uniform gridpoints of each jerk-limited solve (>= 20).")] = 200,
     out: Annotated[Path, typer.Option(
-        "--out", metavar="FILE.nc", help="netCDF file of the study.")] = Path("smoothness.nc"),
+        "--out", metavar="FILE.nc", parser=output_path,
+        help="netCDF file of the study.")] = Path("smoothness.nc"),
     plots_dir: Annotated[Path | None, typer.Option(
-        "--plots", metavar="DIR", help=f"Also write {' and '.join(PLOT_NAMES)} here.",
-        show_default=False)] = None,
+        "--plots", metavar="DIR", parser=output_path,
+        help=f"Also write {' and '.join(PLOT_NAMES)} here.", show_default=False)] = None,
+    allow_long: AllowLongOption = False,
 ) -> None:
     with exit_on_error("smoothness"):
         code = run_smoothness_command(design=design, center=center, jerk_scales=jerk_scales,
                                       dwell=dwell, gridpoints=gridpoints, out=out,
-                                      plots_dir=plots_dir)
+                                      plots_dir=plots_dir, allow_long=allow_long)
     raise typer.Exit(code)
 
 
@@ -166,35 +153,33 @@ app.command("smoothness", help=smoothness.__doc__)(smoothness)
 
 
 def run_smoothness_command(*, design: str, center, jerk_scales: list[str] | None, dwell: float,
-                           gridpoints: int, out: Path, plots_dir: Path | None) -> int:
+                           gridpoints: int, out: Path, plots_dir: Path | None,
+                           allow_long: bool = False) -> int:
     """The command's work; returns the exit code (errors raise :class:`CliError`)."""
     robot = load_robot(design)
     if robot.design.drives.max_jerk is None:
         raise CliError(f"--design {design!r}: [drives] max_jerk is not set; the study scales it")
-    centre = CYCLE_CENTRE if center is None else tuple(center)
-    for name, value in zip("XYZ", centre, strict=True):
-        if not math.isfinite(value):
-            raise CliError(f"--center {name} = {value!r}: must be a finite number (m)")
+    centre = CYCLE_CENTRE if center is None else tuple(center)  # numbers: checked by typer
     scales = parse_scales(jerk_scales)
-    if not math.isfinite(dwell) or dwell < 0.0:
-        raise CliError(f"--dwell = {dwell!r}: must be a finite number >= 0 (s)")
-    if gridpoints < 20:
-        raise CliError(f"--gridpoints = {gridpoints}: must be >= 20")
     config = sm.SmoothnessConfig(centre=centre, jerk_scales=scales, dwell=dwell,
                                  n_gridpoints=gridpoints)
-    check_out(out)
+    check_output_file(out, "--out", suffix=".nc")
     if plots_dir is not None:
-        check_plots(plots_dir)
+        check_output_folder(plots_dir, "--plots")
+    check_cost(f"{len(scales)} jerk-limited solve(s) on {gridpoints} gridpoints",
+               memory=gridpoints * GRIDPOINT_BYTES,
+               seconds=len(scales) * gridpoints * GRIDPOINT_SECONDS, allow_long=allow_long,
+               hint="use fewer --gridpoints or --jerk-scales")
     try:
         for blend in ("arc", "smooth"):  # cheap: the closed-form IK along the path
             JointPath(robot, standard_cycle(config.centre, blend=blend))
     except InfeasibleError as err:
         raise CliError(f"--center {' '.join(f'{v:g}' for v in config.centre)}: {err}",
                        EXIT_UNREACHABLE) from None
-    typer.echo(f"timing the torque-only references and {len(config.jerk_scales)} jerk-limited "
-               f"motions of design {robot.design.name!r} ...", err=True)
     try:
-        runs = sm.run_smoothness(robot.design, config)
+        with working(f"timing the torque-only references and {len(config.jerk_scales)} "
+                     f"jerk-limited motions of design {robot.design.name!r}"):
+            runs = sm.run_smoothness(robot.design, config)
     except InfeasibleError as err:
         code = EXIT_UNREACHABLE if err.which.startswith("workspace") else EXIT_INFEASIBLE
         raise CliError(str(err), code) from None

@@ -16,7 +16,21 @@ from hybrid5.optim.status import InfeasibleError, SolverError
 from hybrid5.optim.synthesis import CYCLE_CHECK_GRIDPOINTS, CYCLE_GRIDPOINTS
 
 from . import app
-from .common import CliError, JsonOption, exit_on_error, help_text, json_text, write_atomic
+from .common import (
+    AllowLongOption,
+    CliError,
+    JsonOption,
+    check_cost,
+    check_output_folder,
+    check_range,
+    exit_on_error,
+    help_text,
+    json_text,
+    number,
+    output_path,
+    parse_number,
+    write_atomic,
+)
 
 #: Exit code of an infeasible problem (no design within the bounds meets the constraints).
 EXIT_INFEASIBLE = 4
@@ -24,19 +38,38 @@ EXIT_INFEASIBLE = 4
 EXIT_SOLVER = 5
 
 PROBLEMS = ("kinematic", "cycle")
+#: Estimated single-core seconds per design of the brute-force sweep (docs/synthesis.md: 32^3
+#: kinematic designs in 18 CPU s, 8^4 cycle designs in 136 CPU s), with a margin.
+SWEEP_SECONDS = {"kinematic": 1e-3, "cycle": 0.05}
 
 
 def _floats(text: str, what: str) -> tuple[float, ...]:
-    try:
-        return tuple(float(v) for v in text.split(",") if v.strip())
-    except ValueError:
-        raise CliError(f"{what} = {text!r}: expected comma-separated numbers") from None
+    return tuple(parse_number(v, what, 0.0, 10.0) for v in text.split(",") if v.strip())
+
+
+def _check_inputs(problem: str, out, workspace, points: int, n_vary: int,
+                  confirm_resolution: float, allow_long: bool) -> None:
+    """Before any work: the output folder, the cylinder, the sweep and the confirming map."""
+    check_output_folder(out, "--out")
+    radius, height, _ = workspace
+    check_range("--workspace RADIUS", radius, 1e-3, 10.0, "m")
+    check_range("--workspace HEIGHT", height, 1e-3, 10.0, "m")
+    if confirm_resolution != 0.0:
+        res = check_range("--confirm-resolution", confirm_resolution, 1e-3, 1.0, "m")
+        nodes = (2 * radius / res + 1) ** 2 * (height / res + 1)
+        check_cost(f"the confirming map at --confirm-resolution {res:g} m ({nodes:.3g} nodes)",
+                   memory=400.0 * nodes, seconds=2e-5 * nodes, allow_long=allow_long,
+                   hint="use a coarser --confirm-resolution (or 0: skip)")
+    designs = float(points) ** n_vary
+    check_cost(f"the sweep of --points {points} over {n_vary} variables ({designs:.3g} designs)",
+               memory=1e3 * designs, seconds=SWEEP_SECONDS[problem] * designs,
+               allow_long=allow_long, hint="use fewer --points (0: no sweep)")
 
 
 @app.command("synth", help=help_text(f"""
     Dimensional synthesis for the cylinder of tool-tip positions given by --workspace RADIUS
     HEIGHT ZTOP (m, axis on the robot's axis, alpha = 0): every point reachable within the drive
-    range and the ball-joint cone with inverse condition number >= --kmin (CasADi/IPOPT).
+    range and the ball-joint cone with inverse condition number >= --k-min (CasADi/IPOPT).
 
     --problem kinematic (default): choose R-r, L1, L2 (and L3) for the smallest L1 + L2. The
     optimum is rechecked on a 4x denser sampling, compared with a brute-force sweep on Dask
@@ -59,12 +92,16 @@ def _floats(text: str, what: str) -> tuple[float, ...]:
     4 infeasible problem (no design is written); 5 solver failure.
     """))
 def synth(
-    out: Annotated[Path, typer.Option("--out", metavar="DIR", help="Output folder (created).")],
+    out: Annotated[Path, typer.Option("--out", metavar="DIR", parser=output_path,
+                                      help="Output folder (created).")],
     workspace: Annotated[tuple[float, float, float], typer.Option(
-        "--workspace", metavar="RADIUS HEIGHT ZTOP",
+        "--workspace", metavar="RADIUS HEIGHT ZTOP", parser=number(-10.0, 10.0, "m"),
         help="Prescribed cylinder: radius, height, z of its top face (m).")] = (0.3, 0.2, -0.70),
     problem: Annotated[str, typer.Option("--problem", help="kinematic or cycle.")] = "kinematic",
-    kmin: Annotated[float, typer.Option("--kmin", help="Lowest inverse condition number.")] = 0.3,
+    kmin: Annotated[float, typer.Option(
+        "--k-min", parser=number(), help="Lowest inverse condition number (0 .. 1).")] = 0.3,
+    kmin_alias: Annotated[float | None, typer.Option(
+        "--kmin", parser=number(), hidden=True)] = None,
     vary: Annotated[str | None, typer.Option(
         "--vary", help="Design variables among R-r,L1,L2,L3 (and gear for cycle); default "
         "R-r,L1,L2 (kinematic), R-r,L1,L2,gear (cycle).")] = None,
@@ -74,29 +111,36 @@ def synth(
         "--scheduler", metavar="ADDR", help="Dask scheduler address (default: a local cluster).")
     ] = None,
     points: Annotated[int | None, typer.Option(
-        "--points", help="Sweep values per variable (0: no sweep); default 32 (kinematic), "
-        "5 (cycle).")] = None,
+        "--points", parser=number(0, 10**6, integer=True),
+        help="Sweep values per variable (0: no sweep); default 32 (kinematic), 5 (cycle).")
+    ] = None,
     starts: Annotated[int | None, typer.Option(
-        "--starts", help="Multi-start runs (0: none); default 8 (kinematic), 0 (cycle).")] = None,
+        "--starts", parser=number(0, 1000, integer=True),
+        help="Multi-start runs (0: none); default 8 (kinematic), 0 (cycle).")] = None,
     pareto: Annotated[str | None, typer.Option(
         "--pareto", help="Comma-separated: k_min values (kinematic, default "
         "0.15,0.2,0.25,0.3,0.35,0.4,0.5) or L1 + L2 caps in m (cycle, default none); empty: "
         "none.")] = None,
     confirm_resolution: Annotated[float, typer.Option(
-        "--confirm-resolution", help="Kinematic: grid spacing (m) of the confirming workspace "
-        "map (0: skip).")] = 0.02,
+        "--confirm-resolution", parser=number(0.0, 1.0, "m"),
+        help="Kinematic: grid spacing (m) of the confirming workspace map (0: skip).")] = 0.02,
     gridpoints: Annotated[int, typer.Option(
-        "--gridpoints", help="Cycle: NLP gridpoints per centre.")] = CYCLE_GRIDPOINTS,
+        "--gridpoints", parser=number(10, 10**4, integer=True),
+        help="Cycle: NLP gridpoints per centre (10 .. 10000).")] = CYCLE_GRIDPOINTS,
     check_gridpoints: Annotated[int, typer.Option(
-        "--check-gridpoints", help="Cycle: gridpoints of the verified TOPP recheck.")
+        "--check-gridpoints", parser=number(10, 10**5, integer=True),
+        help="Cycle: gridpoints of the verified TOPP recheck (10 .. 100000).")
     ] = CYCLE_CHECK_GRIDPOINTS,
     as_json: JsonOption = False,
+    allow_long: AllowLongOption = False,
 ) -> None:
     from hybrid5.studies import synthesis as study
 
     with exit_on_error("synth"):
         if problem not in PROBLEMS:
             raise CliError(f"--problem = {problem!r}: expected one of {list(PROBLEMS)}")
+        if kmin_alias is not None:  # the former spelling, kept working
+            kmin = kmin_alias
         cycle = problem == "cycle"
         names = vary if vary is not None else ("R-r,L1,L2,gear" if cycle else "R-r,L1,L2")
         names = tuple(v.strip() for v in names.split(",") if v.strip())
@@ -114,6 +158,8 @@ def synth(
                                "--pareto"),
                 confirm_resolution=confirm_resolution)
         pb = config.problem()  # validates everything before any work
+        _check_inputs(problem, out, workspace, config.points, len(pb.vary),
+                      0.0 if cycle else confirm_resolution, allow_long)
         out.mkdir(parents=True, exist_ok=True)
         try:
             if cycle:

@@ -1,45 +1,87 @@
 """``hybrid5 workspace`` and ``hybrid5 cyclemap``: workspace and cycle-time maps on Dask.
 
-Both commands check every option before any work starts, compute the map in chunks on a Dask
-cluster (a LocalCluster, or ``--scheduler ADDRESS``), save each chunk as it finishes in the work
-folder ``OUT.chunks/`` next to the output (so that a killed run started again with the same
-options resumes where it stopped), then assemble the netCDF file and remove the work folder.
+Both commands check every option before any work starts (each number within its plausible
+range, the output file, the plots folder and the work folder writable, the size of the map
+against the machine's memory and an hour of work: :func:`.common.check_cost`), compute the map
+in chunks on a Dask cluster (a LocalCluster, or ``--scheduler ADDRESS``), save each chunk as it
+finishes in the work folder ``OUT.chunks/`` next to the output (so that a killed run started
+again with the same options resumes where it stopped), then assemble the netCDF file and remove
+the work folder.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import shutil
 from pathlib import Path
 from typing import Annotated
 
+import numpy as np
 import typer
 
 from hybrid5.kinematics import Design, InvalidInputError, Robot
+from hybrid5.kinematics.design import PLAUSIBLE
 from hybrid5.studies import cyclemap as cm
 from hybrid5.studies import plots, sweep
 from hybrid5.studies import workspace as ws
 
 from . import app
-from .common import CliError, DegOption, DesignOption, exit_on_error, help_text, load_robot
+from .common import (
+    AllowLongOption,
+    CliError,
+    DegOption,
+    DesignOption,
+    MmOption,
+    check_cost,
+    check_output_file,
+    check_output_folder,
+    check_range,
+    exit_on_error,
+    help_text,
+    load_robot,
+    number,
+    output_path,
+)
 
-OutOption = Annotated[Path, typer.Option("--out", metavar="FILE", help="Output netCDF file.")]
+#: Plausible grid spacing of a map (m): finer than 0.1 mm resolves nothing the model holds.
+RESOLUTION_RANGE = (1e-4, 1.0)
+#: Roll angle range of a workspace map (rad): one turn each way.
+BETA_RANGE = (-2 * math.pi, 2 * math.pi)
+#: Estimated cost of one workspace node: single-core seconds (reachability, conditioning,
+#: dynamics and the swing range of a reachable node, docs/workspace.md) and peak bytes (the
+#: fields in the chunk results, the assembled Dataset and its netCDF copy).
+NODE_SECONDS, NODE_BYTES = 2e-5, 400.0
+#: Estimated single-core seconds per cycle-map centre: torque-only and jerk-limited.
+CENTRE_SECONDS, JERK_CENTRE_SECONDS = 0.3, 3.0
+#: Memory of one LocalCluster worker process (bytes, with its compiled dynamics).
+WORKER_BYTES = 4e8
+
+OutOption = Annotated[Path, typer.Option("--out", metavar="FILE", parser=output_path,
+                                         help="Output netCDF file.")]
 PlotsOption = Annotated[Path | None, typer.Option(
-    "--plots", metavar="DIR", help="Also write PNG plots to this folder.", show_default=False)]
+    "--plots", metavar="DIR", parser=output_path, help="Also write PNG plots to this folder.",
+    show_default=False)]
 SchedulerOption = Annotated[str | None, typer.Option(
     "--scheduler", metavar="ADDRESS",
     help="Address of a running Dask scheduler (tcp://host:port); default: a LocalCluster.",
     show_default=False)]
 WorkersOption = Annotated[int | None, typer.Option(
-    "--workers", metavar="N", help="LocalCluster workers (default min(2, CPUs)).",
-    show_default=False)]
+    "--workers", metavar="N",
+    parser=number(1, 4 * (os.cpu_count() or 1), integer=True),
+    help="LocalCluster workers (default min(2, CPUs), at most 4 x CPUs).", show_default=False)]
 QuietOption = Annotated[bool, typer.Option("--quiet", help="No progress bar.")]
 
 
-def _prepare_output(out: Path) -> Path:
-    if not out.parent.is_dir():
-        raise CliError(f"--out: output folder {str(out.parent)!r} does not exist")
-    return out.with_name(out.name + ".chunks")
+def _prepare_output(out: Path, plots_dir: Path | None) -> Path:
+    """Check ``--out``, ``--plots`` and the work folder ``OUT.chunks`` before any work."""
+    check_output_file(out, "--out")
+    if plots_dir is not None:
+        check_output_folder(plots_dir, "--plots")
+    workdir = out.with_name(out.name + ".chunks")
+    if workdir.exists() and not workdir.is_dir():
+        raise CliError(f"--out: the work folder {str(workdir)!r} exists and is not a folder")
+    return workdir
 
 
 def _check_scheduler(scheduler: str | None) -> None:
@@ -48,6 +90,25 @@ def _check_scheduler(scheduler: str | None) -> None:
             sweep.check_scheduler_address(scheduler)
         except InvalidInputError as err:
             raise CliError(f"--scheduler: {err}") from None
+
+
+def _workers(scheduler: str | None, workers: int | None) -> int:
+    """Cores the estimate may count on: the LocalCluster's workers (a scheduler's: unknown, 1)."""
+    return 1 if scheduler is not None else sweep.check_workers(workers)
+
+
+def _check_map_size(robot: Robot, alpha: float, beta: float, resolution: float, workers: int,
+                    allow_long: bool) -> None:
+    """Refuse a map too big for the machine before building its grid: the node count from the
+    default box at a coarse spacing, scaled to ``resolution``."""
+    coarse = ws.WorkspaceConfig.make(robot, alpha=alpha, beta=beta,
+                                     resolution=max(resolution, 0.05)).grid
+    extent = np.array(coarse.upper) - np.array(coarse.lower)
+    nodes = float(np.prod(np.floor(extent / resolution) + 1))
+    check_cost(f"the map at --resolution {resolution:g} m ({nodes:.3g} nodes)",
+               memory=nodes * NODE_BYTES + workers * WORKER_BYTES,
+               seconds=nodes * NODE_SECONDS / workers, allow_long=allow_long,
+               hint="use a coarser --resolution")
 
 
 def _run_guarded(function):
@@ -59,19 +120,28 @@ def _run_guarded(function):
 
 def workspace(
     design: DesignOption = "wu2017",
-    resolution: Annotated[float, typer.Option(help="Grid spacing (m).")] = ws.DEFAULT_RESOLUTION,
-    alpha: Annotated[float, typer.Option(help="Swing angle of the map (rad, deg with --deg).")] = 0.0,
-    beta: Annotated[float, typer.Option(help="Roll angle of the map (rad, deg with --deg).")] = 0.0,
+    resolution: Annotated[float, typer.Option(
+        parser=number(*RESOLUTION_RANGE, "m"),
+        help="Grid spacing (m, 0.0001 .. 1).")] = ws.DEFAULT_RESOLUTION,
+    alpha: Annotated[float, typer.Option(
+        parser=number(), help="Swing angle of the map (rad, deg with --deg; within the "
+        "design's swing range).")] = 0.0,
+    beta: Annotated[float, typer.Option(
+        parser=number(), help="Roll angle of the map (rad, deg with --deg; within one turn "
+        "each way).")] = 0.0,
     deg: DegOption = False,
     k_min: Annotated[float, typer.Option(
-        "--k-min", help="Threshold on the inverse condition number for the region.")] = ws.DEFAULT_K_MIN,
+        "--k-min", parser=number(0.0, 1.0),
+        help="Threshold on the inverse condition number for the region (0 .. 1).")] = ws.DEFAULT_K_MIN,
     a_req: Annotated[float, typer.Option(
-        "--a-req", help="Threshold on a_max for the region (m/s², default 5 g).")] = ws.DEFAULT_A_REQ,
+        "--a-req", parser=number(0.0, 1e5, "m/s^2"),
+        help="Threshold on a_max for the region (m/s², 0 .. 1e5, default 5 g).")] = ws.DEFAULT_A_REQ,
     scheduler: SchedulerOption = None,
     workers: WorkersOption = None,
     out: OutOption = Path("map.nc"),
     plots_dir: PlotsOption = None,
     quiet: QuietOption = False,
+    allow_long: AllowLongOption = False,
 ) -> None:
     """Workspace map: reachability, conditioning, a_max, swing range and torque margin.
 
@@ -83,11 +153,14 @@ def workspace(
     """
     with exit_on_error("workspace"):
         robot = load_robot(design)
-        scale = math.pi / 180.0 if deg else 1.0
-        workdir = _prepare_output(out)
+        scale, unit = (180.0 / math.pi, "deg") if deg else (1.0, "rad")
+        lim = robot.design.limits
+        alpha = check_range("--alpha", alpha, lim.alpha_min, lim.alpha_max, unit, scale=scale)
+        beta = check_range("--beta", beta, *BETA_RANGE, unit, scale=scale)
+        workdir = _prepare_output(out, plots_dir)
         _check_scheduler(scheduler)
-        config = ws.WorkspaceConfig.make(robot, alpha=alpha * scale, beta=beta * scale,
-                                         resolution=resolution)
+        _check_map_size(robot, alpha, beta, resolution, _workers(scheduler, workers), allow_long)
+        config = ws.WorkspaceConfig.make(robot, alpha=alpha, beta=beta, resolution=resolution)
         ws.region_mask_thresholds(k_min, a_req)
         g = config.grid
         typer.echo(f"grid {g.shape[0]} x {g.shape[1]} x {g.shape[2]} = {g.size} nodes, "
@@ -107,20 +180,26 @@ def workspace(
 
 def cyclemap(
     design: DesignOption = "wu2017",
-    z: Annotated[float, typer.Option("--z", help="Height of the cycle centres (m).")] = cm.DEFAULT_Z,
-    resolution: Annotated[float, typer.Option(help="Centre spacing (m).")] = cm.DEFAULT_RESOLUTION,
+    z: Annotated[float, typer.Option(
+        "--z", parser=number(), help="Height of the cycle centres (m, or mm with --mm; within "
+        "+-10 m).")] = cm.DEFAULT_Z,
+    resolution: Annotated[float, typer.Option(
+        parser=number(), help="Centre spacing (m, or mm with --mm; 0.0001 .. 1 m).")
+    ] = cm.DEFAULT_RESOLUTION,
+    mm: MmOption = False,
     scheduler: SchedulerOption = None,
     workers: WorkersOption = None,
     out: OutOption = Path("cyclemap.nc"),
     plots_dir: PlotsOption = None,
     quiet: QuietOption = False,
     jerk: Annotated[tuple[float, float, float, float, float] | None, typer.Option(
-        "--jerk", metavar="J1 J2 J3 J4 J5",
+        "--jerk", metavar="J1 J2 J3 J4 J5", parser=number(*PLAUSIBLE["max_jerk"][:2], "rad/s^3"),
         help="Jerk-limited cycles under these joint jerk limits (rad/s^3, theta1..beta), on "
         "curvature-continuous blends.")] = None,
     jerk_limited: Annotated[bool, typer.Option(
         "--jerk-limited", help="Jerk-limited cycles under the design's [drives] max_jerk.")]
     = False,
+    allow_long: AllowLongOption = False,
 ) -> None:
     """Cycle-time map: the time-optimal standard 25/305/25 mm cycle (A->B->A) at each centre.
 
@@ -132,16 +211,32 @@ def cyclemap(
     with exit_on_error("cyclemap"):
         if jerk is not None and jerk_limited:
             raise CliError("give --jerk J1..J5 or --jerk-limited (the design's max_jerk), not both")
+        scale, unit = (1e3, "mm") if mm else (1.0, "m")
+        z = check_range("--z", z, -10.0, 10.0, unit, scale=scale)
+        resolution = check_range("--resolution", resolution, *RESOLUTION_RANGE, unit, scale=scale)
         robot = load_robot(design)
+        if robot.design.drives.max_jerk is None and jerk_limited:
+            raise CliError(f"--jerk-limited: design {robot.design.name!r} sets no [drives] "
+                           "max_jerk; give --jerk J1..J5")
         if jerk is not None:
             data = robot.design.to_dict()
             data["drives"]["max_jerk"] = [float(v) for v in jerk]
             robot = Robot(Design.from_dict(data))
-        solver = cm.jerk_cycle_times if (jerk is not None or jerk_limited) else cm.topp_cycle_times
-        workdir = _prepare_output(out)
+        jerky = jerk is not None or jerk_limited
+        solver = cm.jerk_cycle_times if jerky else cm.topp_cycle_times
+        workdir = _prepare_output(out, plots_dir)
         _check_scheduler(scheduler)
+        coarse = cm.CycleConfig.make(robot, z=z, resolution=max(resolution, 0.05))
+        centres = math.prod(math.floor((c[-1] - c[0]) / resolution + 1e-9) + 1
+                            for c in (coarse.cx, coarse.cy))
+        workers_ = _workers(scheduler, workers)
+        check_cost(f"the map at --resolution {resolution * scale:g} {unit} ({centres} centres)",
+                   memory=centres * 1e4 + workers_ * WORKER_BYTES,
+                   seconds=centres * (JERK_CENTRE_SECONDS if jerky else CENTRE_SECONDS) / workers_,
+                   allow_long=allow_long, hint="use a coarser --resolution")
         config = cm.CycleConfig.make(robot, z=z, resolution=resolution)
-        typer.echo(f"{len(config.cx)} x {len(config.cy)} centres at z = {config.cz:.3f} m", err=True)
+        typer.echo(f"{len(config.cx)} x {len(config.cy)} centres at z = {config.cz * scale:.6g} "
+                   f"{unit}", err=True)
         ds = _run_guarded(lambda: cm.cycle_map(robot.design, config, solver=solver,
                                                workdir=workdir, scheduler=scheduler,
                                                n_workers=workers, progress=not quiet))
