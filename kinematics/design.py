@@ -339,6 +339,8 @@ class Design:
             raise DesignError("design: empty name; give a shipped design name or a file path")
         if path.is_dir():
             raise DesignError(f"design file {str(path)!r} is a folder, not a design file")
+        if path.exists() and not path.is_file():
+            raise DesignError(f"design file {str(path)!r} is not a regular file")
         if not path.is_file():
             raise DesignError(f"design file {str(path)!r} does not exist")
         if path.stat().st_size > MAX_FILE_BYTES:
