@@ -54,6 +54,9 @@ INPUTS = {
     + "\n",
 }
 BINARY = bytes(range(256)) * 4
+#: Options that keep a valid synth or smoothness invocation short.
+CHEAP_SYNTH = ("--points", "0", "--starts", "0", "--pareto", "", "--confirm-resolution", "0")
+CHEAP_SMOOTH = ("--jerk-scales", "1", "--gridpoints", "40")
 
 
 def design_variants(base: str) -> dict[str, bytes]:
@@ -106,16 +109,21 @@ def cases(base_design: str) -> list[tuple[str, list[str]]]:
         "cyclemap": [("cyclemap", "--z", "{v}", "--resolution", "0.2", "--out", "c.nc",
                       "--quiet"),
                      ("cyclemap", "--resolution", "{v}", "--out", "c.nc", "--quiet")],
-        "synth": [("synth", "--out", "s", "--k-min", "{v}", "--points", "0", "--starts", "0"),
-                  ("synth", "--out", "s", "--workspace", "{v}", "0.2", "-0.7", "--points", "0"),
-                  ("synth", "--out", "s", "--points", "{v}"),
-                  ("synth", "--out", "s", "--starts", "{v}", "--points", "0"),
+        "synth": [("synth", "--out", "s", "--k-min", "{v}", *CHEAP_SYNTH),
+                  ("synth", "--out", "s", "--workspace", "{v}", "0.2", "-0.7", *CHEAP_SYNTH),
+                  ("synth", "--out", "s", "--points", "{v}", "--starts", "0", "--pareto", "",
+                   "--confirm-resolution", "0"),
+                  ("synth", "--out", "s", "--starts", "{v}", "--points", "0", "--pareto", "",
+                   "--confirm-resolution", "0"),
                   ("synth", "--out", "s", "--confirm-resolution", "{v}", "--points", "0",
-                   "--starts", "0")],
-        "smoothness": [("smoothness", "--dwell", "{v}", "--out", "s.nc"),
-                       ("smoothness", "--gridpoints", "{v}", "--out", "s.nc"),
-                       ("smoothness", "--jerk-scales", "{v}", "--out", "s.nc"),
-                       ("smoothness", "--center", "0", "0", "{v}", "--out", "s.nc")],
+                   "--starts", "0", "--pareto", "")],
+        "smoothness": [("smoothness", "--dwell", "{v}", "--out", "s.nc", *CHEAP_SMOOTH),
+                       ("smoothness", "--gridpoints", "{v}", "--out", "s.nc", "--jerk-scales",
+                        "1"),
+                       ("smoothness", "--jerk-scales", "{v}", "--out", "s.nc", "--gridpoints",
+                        "40"),
+                       ("smoothness", "--center", "0", "0", "{v}", "--out", "s.nc",
+                        *CHEAP_SMOOTH)],
         "mjcf": [("mjcf", "--out", "m.xml", "--timestep", "{v}")],
         "topp": [("topp", "--cycle", "--out", "t.csv", "--rate", "{v}"),
                  ("topp", "--cycle", "--out", "t.csv", "--gridpoints", "{v}"),
@@ -155,7 +163,7 @@ def cases(base_design: str) -> list[tuple[str, list[str]]]:
             "workspace-plots": ("workspace", "--resolution", "0.1", "--out", "m.nc", "--plots",
                                 "{o}", "--quiet"),
             "cyclemap": ("cyclemap", "--resolution", "0.2", "--out", "{o}", "--quiet"),
-            "synth": ("synth", "--out", "{o}", "--points", "0", "--starts", "0"),
+            "synth": ("synth", "--out", "{o}", *CHEAP_SYNTH),
             "smoothness": ("smoothness", "--out", "{o}"),
             "smoothness-plots": ("smoothness", "--out", "s.nc", "--plots", "{o}",
                                  "--jerk-scales", "1", "--gridpoints", "20"),
@@ -183,13 +191,15 @@ def cases(base_design: str) -> list[tuple[str, list[str]]]:
     for sched in ("tcp://127.0.0.1:1", "nonsense address", "tcp://127.0.0.1:99999"):
         add("workspace", "--resolution", "0.1", "--scheduler", sched, "--out", "m.nc", "--quiet")
         add("cyclemap", "--resolution", "0.2", "--scheduler", sched, "--out", "c.nc", "--quiet")
-        add("synth", "--out", "s", "--scheduler", sched, "--starts", "0")
+        add("synth", "--out", "s", "--scheduler", sched, "--starts", "0", "--pareto", "",
+            "--confirm-resolution", "0")
     add("workspace", "--resolution", "0.002", "--out", "m.nc", "--quiet")
     add("workspace", "--resolution", "0.1", "--beta", "1e6", "--out", "m.nc", "--quiet")
     add("cyclemap", "--z", "-850", "--mm", "--resolution", "0.2", "--out", "c.nc", "--quiet")
     add("report", "--only", "nosuch", "--out", "r")
     add("report", "--only", "", "--out", "r")
     add("synth", "--out", "s", "--kmin", "0.3", "--points", "0", "--starts", "0", "--pareto", "x")
+    add("synth", "--out", "s", "--kmin", "0.3", *CHEAP_SYNTH)
     add("synth", "--out", "s", "--problem", "nosuch")
     add("synth", "--out", "s", "--vary", "nosuch")
     add("mintime", "--from", "0", "0", "-0.85", "0", "0", "--to", "0", "0", "-0.85", "0", "0",

@@ -412,8 +412,8 @@ def load_chunks(workdir: str | Path, n_chunks: int) -> list[dict[str, np.ndarray
         if not path.exists():
             raise SweepError(f"work folder {str(workdir)!r}: chunk {i} ({path.name}) is missing; "
                              f"run the sweep again to compute it")
-        try:
-            with np.load(path) as data:
+        try:  # our own handle: np.load leaves a damaged file open
+            with open(path, "rb") as handle, np.load(handle) as data:
                 out.append({k: data[k] for k in data.files})
         except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
             raise SweepError(f"work folder {str(workdir)!r}: {path.name} cannot be read "

@@ -211,3 +211,43 @@ def test_workdir_is_path(tmp_path, client):
                              client=client, progress=False)
     assert isinstance(report.workdir, Path)
     assert report.n_chunks == 1
+
+
+@pytest.mark.parametrize("options", [{"n_workers": 0}, {"n_workers": 10**6},
+                                     {"scheduler": "tcp://127.0.0.1:9"}])
+def test_a_sweep_that_cannot_start_leaves_no_work_folder(tmp_path, monkeypatch, options):
+    monkeypatch.setattr(sweep, "CONNECT_TIMEOUT", 1.0)
+    workdir = tmp_path / "map.nc.chunks"
+    with pytest.raises((InvalidInputError, sweep.SweepError)):
+        sweep.run_sweep(square_chunk, SPECS, workdir, stamp="s", progress=False, **options)
+    assert not workdir.exists()
+
+
+def failing_chunk(spec):
+    raise ZeroDivisionError(spec)
+
+
+def test_a_sweep_failing_before_its_first_chunk_removes_the_folder_it_made(client, tmp_path):
+    workdir = tmp_path / "w"
+    with pytest.raises(ZeroDivisionError):
+        sweep.run_sweep(failing_chunk, SPECS[:2], workdir, stamp="s", client=client,
+                        progress=False)
+    assert not workdir.exists()
+
+
+@pytest.mark.parametrize("damage", ["truncate", "garbage", "empty"])
+def test_damaged_chunk_is_reported_and_recomputed(client, tmp_path, damage):
+    stamp = sweep.fingerprint("squares", SPECS)
+    sweep.run_sweep(square_chunk, SPECS, tmp_path, stamp=stamp, client=client, progress=False)
+    path = sweep.chunk_path(tmp_path, 3)
+    data = path.read_bytes()
+    path.write_bytes({"truncate": data[: len(data) // 2], "garbage": b"\x00" * 64,
+                      "empty": b""}[damage])
+    with pytest.raises(sweep.SweepError, match="chunk-000003.npz cannot be read"):
+        _loaded(tmp_path)
+    with pytest.warns(sweep.DamagedChunkWarning, match="chunk-000003.npz is damaged"):
+        report = sweep.run_sweep(square_chunk, SPECS, tmp_path, stamp=stamp, client=client,
+                                 progress=False)
+    assert report.computed == (3,)
+    assert report.damaged == (3,)
+    np.testing.assert_array_equal(_loaded(tmp_path)[3]["square"], square_chunk(3)["square"])

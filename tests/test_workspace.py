@@ -365,10 +365,15 @@ def cli():
 
 
 @pytest.mark.parametrize(("args", "match"), [
-    (("--resolution", "0"), "resolution = 0.0 m: must be > 0"),
-    (("--resolution", "-0.01"), "must be > 0"),
-    (("--alpha", "3"), "alpha = 3.0 rad is outside"),
-    (("--k-min", "2"), "k_min = 2.0"),
+    (("--resolution", "0"), "Invalid value for '--resolution': 0 m: outside"),
+    (("--resolution", "-0.01"), "Invalid value for '--resolution': -0.01 m"),
+    (("--resolution", "1e-300"), "Invalid value for '--resolution': 1e-300 m"),
+    (("--resolution", "0.0002"), "needs about"),
+    (("--alpha", "3"), "--alpha = 3 rad: outside the plausible range"),
+    (("--beta", "1e6"), "--beta = 1e+06 rad: outside the plausible range"),
+    (("--k-min", "2"), "Invalid value for '--k-min': 2"),
+    (("--workers", "0"), "Invalid value for '--workers': 0"),
+    (("--plots", "/proc/plots"), "--plots: cannot write in output folder '/proc'"),
     (("--scheduler", "not an address"), "--scheduler"),
     (("--design", "nope"), "--design"),
 ])
@@ -481,4 +486,7 @@ def test_cycle_map_bad_config(robot, kwargs, match):
 def test_cli_cyclemap_bad_input(cli, tmp_path):
     result = cli("cyclemap", "--resolution", "-1", "--out", tmp_path / "c.nc", "--quiet")
     assert result.exit_code == 2
-    assert "resolution = -1.0 m: must be > 0" in result.output
+    assert "--resolution = -1 m: outside the plausible range" in result.output
+    result = cli("cyclemap", "--z", "-1e308", "--mm", "--out", tmp_path / "c.nc", "--quiet")
+    assert result.exit_code == 2
+    assert "--z = -1e+308 mm: outside the plausible range" in result.output

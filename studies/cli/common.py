@@ -254,12 +254,12 @@ def output_path(value) -> Path:
 
 def _check_writable_folder(folder: Path, what: str) -> None:
     if not folder.is_dir():
-        raise CliError(f"{what}: folder {str(folder)!r} does not exist")
+        raise CliError(f"{what}: output folder {str(folder)!r} does not exist")
     try:  # a real file, not os.access: also catches read-only mounts, /proc and the like
         with tempfile.TemporaryFile(dir=folder):
             pass
     except OSError as err:
-        raise CliError(f"{what}: cannot write in folder {str(folder)!r} "
+        raise CliError(f"{what}: cannot write in output folder {str(folder)!r} "
                        f"({err.strerror or err})") from None
 
 
