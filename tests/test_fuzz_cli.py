@@ -304,3 +304,23 @@ def test_the_former_kmin_spelling_still_works_but_is_hidden(gated):
 
 def test_synthesis_module_is_registered():
     assert synthesis.PROBLEMS
+
+
+def test_cyclemap_z_and_resolution_follow_mm(gated):
+    result, _ = invoke(["cyclemap", "--z", "-850", "--resolution", "100", "--mm", "--out",
+                        "c.nc", "--quiet"])
+    assert isinstance(result.exception, Reached), result.output
+    config = result.exception.args[0][1]
+    assert config.cz == pytest.approx(-0.85)
+    assert np.diff(config.cx)[0] == pytest.approx(0.1)
+    assert "at z = -850 mm" in result.output
+
+
+def test_report_help_tells_the_quick_time_and_checks_before_work(gated):
+    help_text = " ".join(CliRunner().invoke(app, ["report", "--help"]).output.split())
+    assert "about 35 s" in help_text
+    assert "~2 min" not in help_text
+    result, left = invoke(["report", "--only", "paper,nosuch", "--out", "r"])
+    assert result.exit_code == 2
+    assert "unknown section(s) nosuch" in result.output
+    assert not left

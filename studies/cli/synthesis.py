@@ -29,6 +29,7 @@ from .common import (
     number,
     output_path,
     parse_number,
+    working,
     write_atomic,
 )
 
@@ -162,10 +163,12 @@ def synth(
                       0.0 if cycle else confirm_resolution, allow_long)
         out.mkdir(parents=True, exist_ok=True)
         try:
-            if cycle:
-                result = study.run_cycle_study(config, out, scheduler=scheduler)
-            else:
-                result = study.run_study(config, out, scheduler=scheduler)
+            with working(f"{problem} synthesis of {', '.join(pb.vary)} from design "
+                         f"{config.design!r}"):
+                if cycle:
+                    result = study.run_cycle_study(config, out, scheduler=scheduler)
+                else:
+                    result = study.run_study(config, out, scheduler=scheduler)
         except InfeasibleError as err:
             raise CliError(f"infeasible: {err}", EXIT_INFEASIBLE) from None
         except SolverError as err:
