@@ -243,9 +243,9 @@ def test_damaged_chunk_is_reported_and_recomputed(client, tmp_path, damage):
     data = path.read_bytes()
     path.write_bytes({"truncate": data[: len(data) // 2], "garbage": b"\x00" * 64,
                       "empty": b""}[damage])
-    with pytest.raises(sweep.SweepError, match="chunk-000003.npz cannot be read"):
+    with pytest.raises(sweep.SweepError, match=r"chunk-000003\.npz cannot be read"):
         _loaded(tmp_path)
-    with pytest.warns(sweep.DamagedChunkWarning, match="chunk-000003.npz is damaged"):
+    with pytest.warns(sweep.DamagedChunkWarning, match=r"chunk-000003\.npz is damaged"):
         report = sweep.run_sweep(square_chunk, SPECS, tmp_path, stamp=stamp, client=client,
                                  progress=False)
     assert report.computed == (3,)
