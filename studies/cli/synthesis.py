@@ -48,10 +48,12 @@ def _floats(text: str, what: str) -> tuple[float, ...]:
     return tuple(parse_number(v, what, 0.0, 10.0) for v in text.split(",") if v.strip())
 
 
-def _check_inputs(problem: str, out, workspace, points: int, n_vary: int,
+def _check_inputs(problem: str, out, workspace, k_min: float, points: int, n_vary: int,
                   confirm_resolution: float, allow_long: bool) -> None:
     """Before any work: the output folder, the cylinder, the sweep and the confirming map."""
     check_output_folder(out, "--out")
+    # 0 would admit singular postures, whose conditioning is NaN: the study has nothing to keep
+    check_range("--k-min", k_min, 1e-3, 0.999)
     radius, height, _ = workspace
     check_range("--workspace RADIUS", radius, 1e-3, 10.0, "m")
     check_range("--workspace HEIGHT", height, 1e-3, 10.0, "m")
@@ -159,7 +161,7 @@ def synth(
                                "--pareto"),
                 confirm_resolution=confirm_resolution)
         pb = config.problem()  # validates everything before any work
-        _check_inputs(problem, out, workspace, config.points, len(pb.vary),
+        _check_inputs(problem, out, workspace, kmin, config.points, len(pb.vary),
                       0.0 if cycle else confirm_resolution, allow_long)
         out.mkdir(parents=True, exist_ok=True)
         try:
