@@ -324,3 +324,11 @@ def test_report_help_tells_the_quick_time_and_checks_before_work(gated):
     assert result.exit_code == 2
     assert "unknown section(s) nosuch" in result.output
     assert not left
+
+
+def test_cyclemap_defaults_are_si_whatever_the_flags(gated):
+    result, _ = invoke(["cyclemap", "--mm", "--out", "c.nc", "--quiet"])
+    assert isinstance(result.exception, Reached), result.output
+    config = result.exception.args[0][1]
+    assert config.cz == -0.85
+    assert np.diff(config.cx)[0] == pytest.approx(0.05)

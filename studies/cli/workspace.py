@@ -180,12 +180,14 @@ def workspace(
 
 def cyclemap(
     design: DesignOption = "wu2017",
-    z: Annotated[float, typer.Option(
-        "--z", parser=number(), help="Height of the cycle centres (m, or mm with --mm; within "
-        "+-10 m).")] = cm.DEFAULT_Z,
-    resolution: Annotated[float, typer.Option(
-        parser=number(), help="Centre spacing (m, or mm with --mm; 0.0001 .. 1 m).")
-    ] = cm.DEFAULT_RESOLUTION,
+    z: Annotated[float | None, typer.Option(
+        "--z", parser=number(), show_default=False,
+        help="Height of the cycle centres (m, or mm with --mm; within +-10 m; default "
+        f"{cm.DEFAULT_Z:g} m).")] = None,
+    resolution: Annotated[float | None, typer.Option(
+        parser=number(), show_default=False,
+        help="Centre spacing (m, or mm with --mm; 0.0001 .. 1 m; default "
+        f"{cm.DEFAULT_RESOLUTION:g} m).")] = None,
     mm: MmOption = False,
     scheduler: SchedulerOption = None,
     workers: WorkersOption = None,
@@ -212,8 +214,9 @@ def cyclemap(
         if jerk is not None and jerk_limited:
             raise CliError("give --jerk J1..J5 or --jerk-limited (the design's max_jerk), not both")
         scale, unit = (1e3, "mm") if mm else (1.0, "m")
-        z = check_range("--z", z, -10.0, 10.0, unit, scale=scale)
-        resolution = check_range("--resolution", resolution, *RESOLUTION_RANGE, unit, scale=scale)
+        z = cm.DEFAULT_Z if z is None else check_range("--z", z, -10.0, 10.0, unit, scale=scale)
+        resolution = (cm.DEFAULT_RESOLUTION if resolution is None else
+                      check_range("--resolution", resolution, *RESOLUTION_RANGE, unit, scale=scale))
         robot = load_robot(design)
         if robot.design.drives.max_jerk is None and jerk_limited:
             raise CliError(f"--jerk-limited: design {robot.design.name!r} sets no [drives] "
