@@ -332,3 +332,20 @@ def test_cyclemap_defaults_are_si_whatever_the_flags(gated):
     config = result.exception.args[0][1]
     assert config.cz == -0.85
     assert np.diff(config.cx)[0] == pytest.approx(0.05)
+
+
+def test_a_damaged_chunk_on_resume_is_one_line_on_stderr(capsys):
+    import warnings
+
+    from hybrid5.studies import sweep
+
+    def resumed():
+        warnings.warn("work folder 'm.nc.chunks': chunk-000002.npz is damaged (truncated or not "
+                      "an .npz file); computing chunk 2 again", sweep.DamagedChunkWarning,
+                      stacklevel=1)
+        return 42
+
+    assert workspace._run_guarded(resumed, "workspace") == 42
+    assert capsys.readouterr().err == (
+        "hybrid5 workspace: warning: work folder 'm.nc.chunks': chunk-000002.npz is damaged "
+        "(truncated or not an .npz file); computing chunk 2 again\n")

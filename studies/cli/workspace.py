@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import os
 import shutil
+import warnings
 from pathlib import Path
 from typing import Annotated
 
@@ -111,11 +112,21 @@ def _check_map_size(robot: Robot, alpha: float, beta: float, resolution: float, 
                hint="use a coarser --resolution")
 
 
-def _run_guarded(function):
-    try:
-        return function()
-    except sweep.SweepError as err:
-        raise CliError(str(err)) from None
+def _run_guarded(function, command: str):
+    """Run the sweep: a :class:`~hybrid5.studies.sweep.SweepError` exits 2, a damaged chunk
+    file found on resume is reported as one line on stderr (it is computed again)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", sweep.DamagedChunkWarning)
+        try:
+            return function()
+        except sweep.SweepError as err:
+            raise CliError(str(err)) from None
+        finally:
+            for w in caught:
+                if issubclass(w.category, sweep.DamagedChunkWarning):
+                    typer.echo(f"hybrid5 {command}: warning: {w.message}", err=True)
+                else:
+                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def workspace(
@@ -168,7 +179,7 @@ def workspace(
                    f"z {g.lower[2]:.3f}..{g.upper[2]:.3f} m; {config.n_chunks} chunks", err=True)
         ds = _run_guarded(lambda: ws.workspace_map(
             robot.design, config, workdir=workdir, scheduler=scheduler, n_workers=workers,
-            progress=not quiet))
+            progress=not quiet), "workspace")
         summary = ws.summarize(ds, k_min, a_req)
         ws.write_netcdf(ds.assign_attrs(summary.as_attrs()), out)
         shutil.rmtree(workdir, ignore_errors=True)
@@ -242,7 +253,8 @@ def cyclemap(
                    f"{unit}", err=True)
         ds = _run_guarded(lambda: cm.cycle_map(robot.design, config, solver=solver,
                                                workdir=workdir, scheduler=scheduler,
-                                               n_workers=workers, progress=not quiet))
+                                               n_workers=workers, progress=not quiet),
+                         "cyclemap")
         ws.write_netcdf(ds, out)
         shutil.rmtree(workdir, ignore_errors=True)
         if plots_dir is not None:
