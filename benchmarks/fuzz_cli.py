@@ -284,24 +284,26 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", help="Comma-separated commands to fuzz (default: all).")
     parser.add_argument("--timeout", type=float, default=90.0, help="Seconds per invocation.")
     parser.add_argument("--list", action="store_true", help="Print the invocations and stop.")
+    parser.add_argument("--start", type=int, default=1,
+                        help="Begin at this invocation (1-based, of the whole list).")
     parser.add_argument("--json", type=Path, help="Also write the findings to this JSON file.")
     args = parser.parse_args(argv)
     from hybrid5.kinematics import Design
 
     base = Design.load("wu2017").to_toml()
     designs = design_variants(base)
-    todo = cases(base)
+    todo = list(enumerate(cases(base), 1))[args.start - 1:]
     if args.only:
         keep = set(args.only.split(","))
-        todo = [c for c in todo if c[0] in keep]
+        todo = [c for c in todo if c[1][0] in keep]
     if args.list:
-        for _, argv_ in todo:
-            print("hybrid5 " + " ".join(repr(a) if not a or " " in a else a for a in argv_))
+        for n, (_, argv_) in todo:
+            print(f"[{n}] hybrid5 " + " ".join(repr(a) if not a or " " in a else a for a in argv_))
         print(f"{len(todo)} invocations")
         return 0
     worker, findings, per_command = Worker(), [], {}
     start = time.perf_counter()
-    for n, (command, argv_) in enumerate(todo, 1):
+    for n, (command, argv_) in todo:
         with tempfile.TemporaryDirectory(prefix="hybrid5-fuzz-") as tmp:
             folder = Path(tmp)
             for name, text in INPUTS.items():
@@ -320,7 +322,7 @@ def main(argv: list[str] | None = None) -> int:
             per_command[command][1] += 1
             line = "hybrid5 " + " ".join(repr(a) if not a or " " in a else a for a in argv_)
             findings.append({"command": command, "argv": argv_, "findings": result})
-            print(f"[{n}/{len(todo)}] {line}: {'; '.join(result)}", flush=True)
+            print(f"[{n}] {line}: {'; '.join(result)}", flush=True)
     worker.close()
     print(f"\n{len(todo)} invocations in {time.perf_counter() - start:.0f} s, "
           f"{len(findings)} not clean")
