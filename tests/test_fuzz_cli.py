@@ -38,6 +38,7 @@ number_texts = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True).map(repr),
     st.floats(min_value=-1e4, max_value=1e4).map(lambda v: f"{v:g}"),
     st.integers(min_value=-10**40, max_value=10**40).map(str),
+    st.integers(min_value=1, max_value=6000).map(lambda n: "7" * n),
     st.sampled_from(["1e308", "-1e308", "1e-300", "1e309", "nan", "-inf", "0x10", "1_000",
                      "\u0661\u0662", "\uff11", "", " ", "1e", ".", "+", "--1", "1,5", "0.5 ",
                      "\ufeff1"]),

@@ -211,15 +211,16 @@ def parse_number(text: str, what: str, low: float | None = None, high: float | N
 
 def parse_integer(text: str, what: str, low: int | None = None, high: int | None = None) -> int:
     """An integer from a command-line field (ASCII digits), optionally within ``[low, high]``."""
-    if not _INTEGER.fullmatch(text.strip()):
+    digits = text.strip()
+    if not _INTEGER.fullmatch(digits):
         raise _not_a_number(text, what, "a whole number such as 200")
-    value = int(text)
+    if len(digits) > 30:  # beyond any count; and int() refuses more than 4300 digits
+        raise CliError(f"{what} = {digits[:12]}... ({len(digits)} digits): far too large")
+    value = int(digits)
     if (low is not None and value < low) or (high is not None and value > high):
         bound = (f">= {low}" if high is None else f"<= {high}" if low is None
                  else f"within {low} .. {high}")
-        digits = text.strip()
-        shown = digits if len(digits) < 30 else f"{digits[:12]}... ({len(digits)} digits)"
-        raise CliError(f"{what} = {shown}: outside the plausible range, must be {bound}")
+        raise CliError(f"{what} = {digits}: outside the plausible range, must be {bound}")
     return value
 
 
