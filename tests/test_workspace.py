@@ -392,6 +392,7 @@ def test_cli_unreachable_scheduler(cli, tmp_path, monkeypatch):
                  "--out", tmp_path / "map.nc", "--quiet")
     assert result.exit_code == 2
     assert "no Dask scheduler answers" in result.output
+    assert not (tmp_path / "map.nc.chunks").exists()  # the work folder waits for the cluster
 
 
 def test_cli_workspace_writes_map_and_plots(cli, tmp_path, robot):
