@@ -44,9 +44,11 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     Raises
     ------
     InvalidInputError
-        The folder of ``path`` does not exist.
+        ``path`` is a folder, or its folder does not exist.
     """
     path = Path(path)
+    if path.is_dir() or not path.name:
+        raise InvalidInputError(f"output {str(path)!r} is a folder; give a file name")
     if not path.parent.is_dir():
         raise InvalidInputError(f"output folder {str(path.parent)!r} of {str(path)!r} does not exist")
     tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")

@@ -12,8 +12,10 @@ from typing import Annotated
 
 import typer
 
+from hybrid5.kinematics import InvalidInputError
 from hybrid5.optim.status import InfeasibleError, SolverError
 from hybrid5.optim.synthesis import CYCLE_CHECK_GRIDPOINTS, CYCLE_GRIDPOINTS
+from hybrid5.studies import sweep
 
 from . import app
 from .common import (
@@ -161,6 +163,11 @@ def synth(
                                "--pareto"),
                 confirm_resolution=confirm_resolution)
         pb = config.problem()  # validates everything before any work
+        if scheduler is not None:
+            try:
+                sweep.check_scheduler_address(scheduler)
+            except InvalidInputError as err:
+                raise CliError(f"--scheduler: {err}") from None
         _check_inputs(problem, out, workspace, kmin, config.points, len(pb.vary),
                       0.0 if cycle else confirm_resolution, allow_long)
         out.mkdir(parents=True, exist_ok=True)
@@ -175,6 +182,8 @@ def synth(
             raise CliError(f"infeasible: {err}", EXIT_INFEASIBLE) from None
         except SolverError as err:
             raise CliError(f"solver failure ({err.status.value}): {err}", EXIT_SOLVER) from None
+        except sweep.SweepError as err:  # e.g. no scheduler answers at --scheduler
+            raise CliError(str(err)) from None
         paths = study.write_outputs(result, pb, out, write=write_atomic)
         if as_json:
             typer.echo(json_text(json.loads(paths["summary"].read_text())))
