@@ -1,7 +1,9 @@
 """Robot designs: geometry, joint limits, body model and drives, loaded from validated TOML.
 
 A design file has four tables, ``[geometry]``, ``[limits]``, ``[body]`` and ``[drives]``, plus a
-top-level ``name``. Every key is required, no other key is accepted, and every value is checked
+top-level ``name``, and optionally ``[as_built]`` (:mod:`.as_built`: the robot as it was made;
+absent = the ideal robot) and ``[stiffness]`` (:mod:`.stiffness_params`, whose keys have
+defaults). Every key of the four is required, no other key is accepted, and every value is checked
 (finite, within its plausible range of :data:`PLAUSIBLE` so that nothing downstream overflows,
 ranges with min < max, a reachable workspace). The file is UTF-8 text (a leading byte-order mark
 is allowed) of at most :data:`MAX_FILE_BYTES`; numbers are TOML numbers (``1_000`` is 1000, as
@@ -21,8 +23,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .as_built import AsBuilt
 from .errors import DesignError
 from .files import write_text
+from .stiffness_params import StiffnessParameters
 
 N_JOINTS = 5
 #: Largest design file read (bytes): a design is a few kB; anything bigger is not one.
@@ -290,6 +294,10 @@ class Design:
     limits: JointLimits
     body: Body
     drives: Drives
+    #: The as-built geometry (:class:`.as_built.AsBuilt`), None for the ideal robot.
+    as_built: AsBuilt | None = None
+    #: The optional ``[stiffness]`` table (None when the file has none: the defaults apply).
+    stiffness: StiffnessParameters | None = None
 
     _TABLES: ClassVar[dict[str, type]] = {
         "geometry": Geometry, "limits": JointLimits, "body": Body, "drives": Drives,
@@ -302,7 +310,7 @@ class Design:
         """Build and validate a design from a nested dictionary (the TOML's structure)."""
         if not isinstance(data, dict):
             raise DesignError(f"{source}: a design must be a table, got {type(data).__name__}")
-        allowed = {"name", *cls._TABLES}
+        allowed = {"name", *cls._TABLES, "as_built", "stiffness"}
         unknown = sorted(set(data) - allowed)
         if unknown:
             raise DesignError(f"{source}: unknown key(s) {unknown}; allowed are {sorted(allowed)}")
@@ -317,11 +325,17 @@ class Design:
                               "characters (it names the design in every output)")
         try:
             parts = {key: table.from_dict(data[key]) for key, table in cls._TABLES.items()}
+            if "stiffness" in data:
+                parts["stiffness"] = StiffnessParameters.from_dict(data["stiffness"])
         except DesignError as err:
             raise DesignError(f"{source}: {err}") from None
         design = cls(name=name, **parts)
         design._check_consistency(source)
-        return design
+        if "as_built" not in data:
+            return design
+        as_built = AsBuilt.from_dict(data["as_built"], design.geometry, design.limits,
+                                     source=f"{source}: [as_built]")
+        return cls(name=name, **parts, as_built=as_built)
 
     @classmethod
     def load(cls, name_or_path: str | Path) -> Design:
@@ -408,6 +422,10 @@ class Design:
             out[key] = asdict(getattr(self, key))
         out["drives"] = {k: [float(v) for v in getattr(self.drives, k)]
                          for k in _DRIVE_KEYS + _DRIVE_OPTIONAL if getattr(self.drives, k) is not None}
+        if self.as_built is not None:
+            out["as_built"] = self.as_built.to_dict()
+        if self.stiffness is not None:
+            out["stiffness"] = self.stiffness.to_dict()
         return out
 
     def to_toml(self) -> str:
@@ -415,7 +433,9 @@ class Design:
         data = self.to_dict()
         lines = ["# hybrid5 design, SI units (m, rad, kg, kg*m^2, N*m, rad/s)",
                  f"name = {_toml_string(data['name'])}"]
-        for table in ("geometry", "limits", "body", "drives"):
+        for table in ("geometry", "limits", "body", "drives", "as_built", "stiffness"):
+            if table not in data:
+                continue
             lines += ["", f"[{table}]"]
             for key, value in data[table].items():
                 text = ("[" + ", ".join(repr(float(v)) for v in value) + "]"
@@ -432,6 +452,14 @@ class Design:
     def save(self, path: str | Path) -> Path:
         """Write the design as TOML to ``path`` atomically (:func:`.files.write_text`); return it."""
         return write_text(path, self.to_toml())
+
+    def with_as_built(self, as_built: AsBuilt | None) -> Design:
+        """A copy with this as-built table (None: the ideal robot), validated like a loaded file."""
+        data = self.to_dict()
+        data.pop("as_built", None)
+        if as_built is not None:
+            data["as_built"] = as_built.to_dict()
+        return Design.from_dict(data, source=f"{self.name} (as built)")
 
     def with_geometry(self, **lengths: float) -> Design:
         """A copy with some geometry values replaced, validated like a loaded file."""

@@ -23,9 +23,14 @@ from hybrid5.kinematics.dynamics import Dynamics
 
 from .report_base import Numbers, ReportConfig, Section, fmt, shared_dynamics
 from .report_base import table as markdown_table
+from .report_calibration import section_calibration
+from .report_execution import section_execution
+from .report_identification import section_identification
 from .report_smoothness import section_smoothness
+from .report_stiffness import section_stiffness
 from .synthesis.cycle_results import CycleOptimum
 from .synthesis.results import StudyOptimum
+from .trajectory_file import Trajectory
 
 # --- the seed paper -----------------------------------------------------------------------------
 
@@ -153,6 +158,8 @@ def section_topp(config: ReportConfig) -> Section:
     plot_phase_plane(result, axes[0])
     plot_torques(result, axes[1])
     plot_tool_speed(result, axes[2])
+    fig.suptitle(f"Standard cycle A -> B, design {robot.design.name}: time-optimal motion "
+                 f"(TOPP-RA, {n} gridpoints)")
     names, counts = np.unique(np.asarray(result.binding), return_counts=True)
     binding = ", ".join(f"{nm} ({c})" for nm, c in sorted(zip(names, counts, strict=True),
                                                          key=lambda p: -p[1])[:4])
@@ -172,7 +179,8 @@ convex cross-check (SOCP, Clarabel) on the same grid gives {socp_duration:.4f} s
 limit is {v.worst.name} at {v.worst.ratio:.4f} x its limit. Binding limits (intervals): {binding}.
 """
     return Section("topp", "Time-optimal standard cycle", text, {"topp_cycle": fig},
-                   {"topp_cycle": result.sample(1000.0)}, numbers)
+                   {"topp_cycle": Trajectory.from_samples(result.sample(1000.0), design=robot.design)},
+                   numbers)
 
 
 # --- the simplified dynamics --------------------------------------------------------------------
@@ -195,28 +203,22 @@ class SimplifiedNumbers(Numbers):
 
 
 def section_simplified(config: ReportConfig) -> Section:
-    from matplotlib.figure import Figure
-
-    from .simplified_dynamics import SimplifiedStudyConfig, run, summarize
+    from .simplified_dynamics import SimplifiedStudyConfig, plot_comparison, run, summarize
 
     ds = run(SimplifiedStudyConfig(design=config.design, samples=401 if config.quick else 1501))
     summary = summarize(ds)
-    fig = Figure(figsize=(8, 4), layout="constrained")
-    ax = fig.add_subplot()
-    for j, name in enumerate(ds["joint"].values[:3]):
-        line, = ax.plot(ds["time"], ds["tau_exact"][:, j], label=f"{name} exact")
-        ax.plot(ds["time"], ds["tau_simplified"][:, j], "--", color=line.get_color(),
-                label=f"{name} simplified")
-    ax.set(xlabel="time (s)", ylabel="joint torque (N·m)",
-           title="exact vs simplified dynamics, standard cycle A->B->A")
-    ax.legend(fontsize=7, ncol=3)
-    ax.grid(alpha=0.3)
+    peak = Design.load(config.design).drives.peak_torque
+    fig = plot_comparison(ds, peak)
+    over = float(np.abs(ds["tau_exact"].values[:, :3]).max() / peak[0])
     text = f"""\
 The usual simplification (forearm mass 2/3 at the elbow, 1/3 at the platform, forearm rotation
 neglected) against the exact model along the standard cycle with a smooth
 {summary.leg_duration_s:g} s-per-leg time law: peak-torque error per axis
 {fmt(summary.peak_error_percent)} % (theta1..beta), largest pointwise error
-{summary.largest_error_percent:.2f} % of the peak.
+{summary.largest_error_percent:.2f} % of the peak. The time law is fixed, not fitted to the
+drives: its torques reach {over:.2f} times the drive arms' joint-side peak torque
+({peak[0]:.4g} N·m, the red lines), so this motion is not feasible on `{config.design}`; it only
+compares the two models (the error panel).
 """
     return Section("simplified", "Simplified vs exact dynamics", text,
                    {"dynamics_simplified": fig}, {"dynamics_simplified": ds},
@@ -327,6 +329,7 @@ def section_mintime(config: ReportConfig) -> Section:
     axes = fig.subplots(1, 2)
     plot_tool_path(results["no roll"], axes[0])
     plot_torques(results["no roll"], axes[1])
+    fig.suptitle("Free-path minimum-time move A -> B, no roll, over the 25 mm obstacle")
     table = markdown_table(["move A -> B", "TOPP, straight line (ms)", "free path (ms)",
                     "TOPP, gate path (ms)", "free path, 25 mm obstacle (ms)", "gain over gate",
                     "MuJoCo tip error (um)"], rows)
@@ -346,7 +349,8 @@ Every trajectory is verified between nodes (torques, speeds, clearances); MuJoCo
 obstacle solutions open loop on their own torques (the figure: the move without roll).
 """
     return Section("mintime", "Minimum-time motion, path free", text, {"mintime_no_roll": fig},
-                   {"mintime_no_roll": results["no roll"].sample(1000.0)}, numbers)
+                   {"mintime_no_roll": Trajectory.from_samples(results["no roll"].sample(1000.0),
+                                                               design=robot.design)}, numbers)
 
 
 # --- dimensional synthesis ----------------------------------------------------------------------
@@ -507,8 +511,8 @@ def section_workspace(config: ReportConfig) -> Section:
     figures = {"workspace_slice_xz": slice_figure(ds, y=0.0),
                "workspace_slice_xy": slice_figure(ds, z=busiest_z(ds))}
     ax = plot_region_3d(ds, mask, summary=summary)
-    ax.figure.suptitle(f"torque-limited workspace: 1/kappa >= {summary.k_min:g}, "
-                       f"a_max >= {summary.a_req:.4g} m/s^2")
+    ax.figure.suptitle(f"torque-limited workspace: 1/κ >= {summary.k_min:g}, "
+                       f"a_max >= {summary.a_req:.4g} m/s²")
     figures["workspace_region_3d"] = ax.figure
     acc = ds["accel_capability"].values[ds["reachable"].values.astype(bool)]
     text = f"""\
@@ -521,7 +525,7 @@ Tool-tip grid every {resolution * 1e3:g} mm over the whole reachable workspace (
 
 Acceleration capability (radius of the ball of tool-tip accelerations reachable from rest
 within the peak torques, gravity included) from {np.nanmin(acc):.3g} to {np.nanmax(acc):.3g}
-m/s^2, median {np.nanmedian(acc):.3g} m/s^2.
+m/s², median {np.nanmedian(acc):.3g} m/s².
 """
     return Section("workspace", "Workspace map", text, figures, {"workspace_map": ds},
                    WorkspaceNumbers(resolution, summary))
@@ -577,9 +581,13 @@ SECTIONS: dict[str, Callable[[ReportConfig], Section]] = {
     "paper": section_paper,
     "topp": section_topp,
     "smoothness": section_smoothness,
+    "execution": section_execution,
     "simplified": section_simplified,
     "workspace": section_workspace,
+    "stiffness": section_stiffness,
+    "calibration": section_calibration,
     "cyclemap": section_cyclemap,
     "mintime": section_mintime,
     "synthesis": section_synthesis,
+    "identification": section_identification,
 }

@@ -22,6 +22,7 @@ from hybrid5.optim.mintime import (
 from hybrid5.optim.paths import JointPath, line, standard_cycle
 from hybrid5.optim.status import InfeasibleError, Status
 from hybrid5.optim.topp import Limits, topp
+from hybrid5.studies.trajectory_file import Trajectory, read_trajectory, write_trajectory
 
 A = np.array([-0.1525, 0.0, -0.85, 0.0, 0.0])
 B = np.array([0.1525, 0.0, -0.85, 0.0, math.pi / 2])
@@ -196,12 +197,15 @@ def test_plots_return_figures(obstacle):
 
 
 def test_csv_columns(free, tmp_path):
-    out = free.to_csv(tmp_path / "traj.csv", rate=2000.0)
-    header = out.read_text().splitlines()[0].split(",")
-    assert header == ["t"] + [f"{k}{j}" for k in ("q", "qd", "qdd", "tau") for j in range(1, 6)]
-    data = np.loadtxt(out, delimiter=",", skiprows=1)
-    assert data[-1, 0] == pytest.approx(free.duration)
-    assert np.abs(data[:, 16:21] / free.limits.joint_torque).max() <= 1.01
+    """The sampled free-path motion as a trajectory file: SI columns with units, the torques
+    within their limits, the last sample at or just past the motion's end."""
+    out = write_trajectory(tmp_path / "traj.csv", Trajectory.from_samples(free.sample(2000.0)))
+    header = next(line for line in out.read_text().splitlines() if not line.startswith("#"))
+    assert header.split(",")[:2] == ["t_s", "theta1_rad"]
+    assert "tau5_Nm" in header
+    back = read_trajectory(out, need=("q", "qd", "qdd", "tau"))
+    assert 0.0 <= back.t[-1] - free.duration < 1 / 2000.0
+    assert np.abs(back.tau / free.limits.joint_torque).max() <= 1.01
 
 
 @pytest.mark.slow
@@ -226,6 +230,7 @@ def test_cli_writes_the_trajectory(tmp_path):
 
     import hybrid5.studies.cli.mintime  # noqa: F401  (registers the command)
     from hybrid5.studies.cli import app
+    from hybrid5.studies.trajectory_file import read_trajectory
 
     out = tmp_path / "traj.csv"
     args = ["mintime", "--from", "-152.5", "0", "-850", "0", "0", "--to", "152.5", "0", "-850",
@@ -234,9 +239,9 @@ def test_cli_writes_the_trajectory(tmp_path):
     res = CliRunner().invoke(app, args)
     assert res.exit_code == 0, res.output
     assert "gain" in res.output
-    data = np.loadtxt(out, delimiter=",", skiprows=1)
-    assert data.shape[1] == 21
-    assert np.allclose(data[0, 1:6], Robot(Design.load("wu2017")).ik(A))
+    traj = read_trajectory(out, need=("q", "qd", "qdd", "tau"))
+    assert np.allclose(traj.q[0], Robot(Design.load("wu2017")).ik(A))
+    assert traj.rate == 1000.0
     assert (tmp_path / "mintime_path.png").stat().st_size > 0
     assert (tmp_path / "traj.json").exists()
     inside = ["mintime", "--from", "-152.5", "0", "-850", "0", "0", "--to", "0", "0", "-840",

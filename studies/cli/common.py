@@ -288,27 +288,10 @@ def check_output_folder(path: Path, what: str) -> Path:
     return path
 
 
-def check_distinct(*targets: tuple[str, Path]) -> None:
-    """Output targets ``(option, path)`` that must not name the same file."""
-    seen: dict[Path, str] = {}
-    for what, path in targets:
-        key = Path(os.path.abspath(path))
-        if key in seen:
-            raise CliError(f"{what} and {seen[key]} name the same path {str(path)!r}")
-        seen[key] = what
-
-
 #: Runs estimated longer than this (s) need ``--allow-long``.
 LONG_SECONDS = 3600.0
 #: Largest share of the RAM available now that one run may plan to use.
 MEMORY_SHARE = 0.5
-
-
-def available_memory() -> int:
-    """Bytes of RAM available now (``psutil.virtual_memory().available``)."""
-    import psutil
-
-    return int(psutil.virtual_memory().available)
 
 
 def check_cost(what: str, *, memory: float, seconds: float, allow_long: bool,
@@ -330,19 +313,17 @@ def check_cost(what: str, *, memory: float, seconds: float, allow_long: bool,
     """
     budget = MEMORY_SHARE * available_memory()
     if not memory <= budget:
-        raise CliError(f"{what} needs about {_bytes(memory)} of memory, more than "
+        raise CliError(f"{what}: needs about {_bytes(memory)} of memory, more than "
                        f"{MEMORY_SHARE:.0%} of the {_bytes(budget / MEMORY_SHARE)} available on "
                        f"this machine; {hint}")
     if not seconds <= LONG_SECONDS and not allow_long:
-        raise CliError(f"{what} would take about {_duration(seconds)} on this machine; {hint}, "
+        raise CliError(f"{what}: would take about {_duration(seconds)} on this machine; {hint}, "
                        f"or pass --allow-long to run it anyway")
 
 
 def _bytes(n: float) -> str:
-    for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
-        if n >= size:
-            return f"{n / size:.3g} {unit}"
-    return f"{n / 1e3:.3g} kB"
+    """GB (also for TB-sized needs: one unit to compare with what the machine has), else MB."""
+    return f"{n / 1e9:.3g} GB" if n >= 1e9 else f"{n / 1e6:.3g} MB"
 
 
 def _duration(seconds: float) -> str:
@@ -393,8 +374,8 @@ def read_csv_table(path: Path, names: Sequence[str], units: Units) -> np.ndarray
     the unit that the flags select (``x_mm`` with ``--mm``, ``x_m`` without); case and
     surrounding spaces do not matter. A header with the other unit (``x_m`` under ``--mm``) is
     an error, so a file cannot be read in the wrong unit. Other columns are ignored. Blank lines
-    are skipped. Every data line must have as many fields as the header and every value read
-    must be a finite number.
+    and ``#`` metadata lines are skipped. Every data line must have as many fields as the header
+    and every value read must be a finite number.
 
     Raises
     ------
@@ -404,7 +385,8 @@ def read_csv_table(path: Path, names: Sequence[str], units: Units) -> np.ndarray
     try:
         text = path.read_text(encoding="utf-8-sig")
         reader = csv.reader(io.StringIO(text), strict=True)
-        lines = [(reader.line_num, fields) for fields in reader if any(f.strip() for f in fields)]
+        lines = [(reader.line_num, fields) for fields in reader if any(f.strip() for f in fields)
+                 and not fields[0].lstrip().startswith("#")]
     except UnicodeDecodeError as err:
         raise CliError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
     except csv.Error as err:
@@ -506,3 +488,56 @@ def working(message: str) -> Iterator[None]:
             state = "done in" if ok else "failed after"
             console.print(f"{message}: {state} {time.perf_counter() - start:.1f} s",
                           markup=False, soft_wrap=True)
+
+
+def check_outputs(paths: dict[str, Path | None]) -> list[Path]:
+    """Check output paths before any work (``{"--out": path, ...}``, None skipped); return them.
+
+    Each is an output file (:func:`check_output_file`: not a folder, in an existing writable
+    folder) and no two may be the same file, so that a command never computes for minutes and
+    then cannot write.
+
+    Raises
+    ------
+    CliError
+        Code 2, naming the option and the path.
+    """
+    seen: dict[Path, str] = {}
+    for option, path in paths.items():
+        if path is None:
+            continue
+        check_output_file(path, option)
+        where = f"{option} {str(path)!r}"
+        key = Path(path).resolve()
+        if key in seen:
+            raise CliError(f"{where}: the same file as {seen[key]}")
+        seen[key] = where
+    return [Path(p) for p in paths.values() if p is not None]
+
+
+@contextlib.contextmanager
+def atomic_outputs(*paths: Path) -> Iterator[list[Path]]:
+    """Temporary paths for several outputs, renamed onto their targets only when all are written.
+
+    An error while writing any of them leaves every target as it was
+    (:func:`hybrid5.kinematics.files.atomic_path` for each).
+    """
+    with contextlib.ExitStack() as stack:
+        yield [stack.enter_context(files.atomic_path(p)) for p in paths]
+
+
+def available_memory() -> int:
+    """Memory (bytes) the machine can give now: ``MemAvailable`` of /proc/meminfo, else the
+    free physical pages."""
+    with contextlib.suppress(OSError, ValueError, StopIteration):
+        with open("/proc/meminfo") as fh:
+            line = next(ln for ln in fh if ln.startswith("MemAvailable:"))
+        return int(line.split()[1]) * 1024
+    return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+
+
+def check_size(what: str, count: float, bytes_each: float, seconds_each: float = 0.0) -> None:
+    """Refuse (code 2) work whose memory estimate ``count * bytes_each`` does not fit the
+    machine: :func:`check_cost` with the time not limited (the message gives it)."""
+    check_cost(what, memory=count * bytes_each, seconds=count * seconds_each, allow_long=True,
+               hint="lower it")

@@ -152,6 +152,9 @@ def workspace(
     out: OutOption = Path("map.nc"),
     plots_dir: PlotsOption = None,
     quiet: QuietOption = False,
+    stiffness: Annotated[bool, typer.Option(
+        "--stiffness", help="Also map the first natural frequency (Hz) and the smallest tool "
+        "stiffness (N/m), from the design's [stiffness] table.")] = False,
     allow_long: AllowLongOption = False,
 ) -> None:
     """Workspace map: reachability, conditioning, a_max, swing range and torque margin.
@@ -171,7 +174,8 @@ def workspace(
         workdir = _prepare_output(out, plots_dir)
         _check_scheduler(scheduler)
         _check_map_size(robot, alpha, beta, resolution, _workers(scheduler, workers), allow_long)
-        config = ws.WorkspaceConfig.make(robot, alpha=alpha, beta=beta, resolution=resolution)
+        config = ws.WorkspaceConfig.make(robot, alpha=alpha, beta=beta, resolution=resolution,
+                                         stiffness=stiffness)
         ws.region_mask_thresholds(k_min, a_req)
         g = config.grid
         typer.echo(f"grid {g.shape[0]} x {g.shape[1]} x {g.shape[2]} = {g.size} nodes, "
