@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from hybrid5.kinematics import Design
 from hybrid5.studies.cli import app
 from hybrid5.studies.trajectory_file import read_trajectory
 
@@ -110,10 +109,8 @@ def test_torques_refuses_implausible_motion_and_design(runner, tmp_path, design)
     assert "theta1_dot = 1e+308 rad/s" in res.output
     assert f"plausible range +-{10 * design.drives.max_speed[0]:.6g} rad/s" in res.output
     assert out.read_text() == "before"
-    data = design.to_dict()
-    data["body"]["platform_mass"] = 1e308
-    heavy = tmp_path / "heavy.toml"
-    heavy.write_text(Design.from_dict(data).to_toml())
+    heavy = tmp_path / "heavy.toml"  # refused by the design loader's plausible ranges
+    heavy.write_text(design.to_toml().replace("platform_mass = 1.8", "platform_mass = 1e308"))
     src = _write_rows(tmp_path / "rest.csv", [rest, [0.001, *rest[1:]]])
     res = runner.invoke(app, ["torques", "--in", str(src), "--out", str(out), "--design",
                               str(heavy)])
