@@ -39,6 +39,7 @@ from .common import (
     MmOption,
     Units,
     atomic_outputs,
+    check_output_file,
     check_outputs,
     exit_on_error,
     help_text,
@@ -50,6 +51,7 @@ from .topp import (
     EXIT_INFEASIBLE,
     EXIT_SOLVER,
     MotorOption,
+    check_options,
     check_rate,
     check_samples,
     command_times,
@@ -161,6 +163,7 @@ def run_mintime(*, start, goal, out: Path, floor, keep_out, obstacle: bool, clea
                 motor: bool = False, options: dict | None = None) -> int:
     """The command's work; returns the exit code (errors raise :class:`CliError`)."""
     t_start = time.perf_counter()
+    check_output_file(out, "--out")  # before its suffix is changed: '' or '.' is a folder
     summary_path = out.with_suffix(".json") if summary is None else summary
     figures = {}
     if plots is not None:
@@ -171,6 +174,7 @@ def run_mintime(*, start, goal, out: Path, floor, keep_out, obstacle: bool, clea
     check_outputs({"--out": out, "--summary": summary_path, **{f"--plots ({p.name})": p
                                                                 for p in figures}})
     rate = check_rate(rate)
+    check_options({"--tool-speed": tool_speed, "--tool-acceleration": tool_acceleration})
     robot = load_robot(design)
     length = units.scale("length")
     a = units.to_si(np.asarray(start, dtype=float), POSE_KINDS)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import numpy as np
 import typer
@@ -30,13 +30,16 @@ from . import app
 from .common import (
     EXIT_OK,
     EXIT_UNREACHABLE,
+    KIND_RANGES,
     CliError,
     DegOption,
     DesignOption,
     MmOption,
     Units,
     atomic_outputs,
+    check_output_file,
     check_outputs,
+    check_range,
     check_size,
     exit_on_error,
     help_text,
@@ -65,12 +68,35 @@ MotorOption = Annotated[bool, typer.Option(
     "motor<j>_torque_Nm (through the design's gear ratios).")]
 
 
+#: Plausible ranges (SI) of the motion options of ``topp`` and ``mintime``: beyond them a
+#: value is a typo (1e308, 1e-300) that would end in an overflow or an endless motion.
+OPTION_RANGES = {
+    "--rate": (1.0, 1e6, "Hz"),
+    "--tool-speed": (1e-3, 100.0, "m/s"),
+    "--tool-acceleration": (1e-2, 1e5, "m/s^2"),
+    "--tool-jerk": (1.0, 1e8, "m/s^3"),
+    "--strut-force": (1.0, 1e6, "N"),
+    "--jerk": (1.0, 1e9, "rad/s^3"),
+}
+
+
 def check_rate(rate: float) -> float:
-    """``--rate`` as a finite float > 0 (code 2 otherwise)."""
-    r = float(rate)
-    if not (math.isfinite(r) and r > 0.0):
-        raise CliError(f"--rate {rate!r} Hz: must be finite and > 0 (e.g. 1000)")
-    return r
+    """``--rate`` (Hz) within its plausible range :data:`OPTION_RANGES` (code 2 otherwise)."""
+    return check_options({"--rate": rate})["--rate"]
+
+
+def check_options(values: dict[str, Any]) -> dict[str, Any]:
+    """Motion options (SI; a number, a tuple of numbers or None) within :data:`OPTION_RANGES`;
+    returns them. :class:`CliError` (code 2) naming the option, the value and the range."""
+    for option, value in values.items():
+        if value is None:
+            continue
+        low, high, unit = OPTION_RANGES[option]
+        for v in np.atleast_1d(np.asarray(value, dtype=float)):
+            if not math.isfinite(float(v)):
+                raise CliError(f"{option} = {float(v)!r}: must be a finite number")
+            check_range(option, float(v), low, high, unit)
+    return values
 
 
 def check_samples(rate: float, duration: float) -> int:
@@ -177,9 +203,17 @@ def run_topp(*, out: Path, cycle: bool, waypoints: Path | None, center, blend_ra
              options: dict | None = None) -> int:
     """The command's work; returns the exit code (errors raise :class:`CliError`)."""
     start = time.perf_counter()
+    check_output_file(out, "--out")  # before its suffix is changed: '' or '.' is a folder
     summary_path = out.with_suffix(".json") if summary is None else summary
     check_outputs({"--out": out, "--summary": summary_path})
     rate = check_rate(rate)
+    check_options({"--tool-speed": tool_speed, "--tool-acceleration": tool_acceleration,
+                   "--tool-jerk": tool_jerk, "--strut-force": strut_force, "--jerk": jerk})
+    length = units.scale("length")
+    for option, value, (low, high) in (("--center", center, KIND_RANGES["length"]),
+                                       ("--blend-radius", blend_radius, (0.0, 1.0))):
+        for v in np.atleast_1d(np.asarray(value if value is not None else [], dtype=float)):
+            check_range(option, float(v), low, high, units.unit("length"), scale=length)
     if cycle == (waypoints is not None):
         raise CliError("give exactly one of --cycle and --waypoints FILE")
     if center is not None and not cycle:
@@ -198,7 +232,6 @@ def run_topp(*, out: Path, cycle: bool, waypoints: Path | None, center, blend_ra
                *((JERK_GRIDPOINT_BYTES, JERK_GRIDPOINT_SECONDS) if with_jerk
                  else (GRIDPOINT_BYTES, GRIDPOINT_SECONDS)))
     robot = load_robot(design)
-    length = units.scale("length")
     if cycle:
         c = CYCLE_CENTRE if center is None else np.asarray(center, dtype=float) / length
         r = CYCLE_BLEND if blend_radius is None else blend_radius / length
