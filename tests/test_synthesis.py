@@ -351,7 +351,8 @@ def test_initial_guess_at_a_start_violating_limits(problem):
     w0 = nlp.initial_guess(start)
     assert np.isfinite(w0).all()
     np.testing.assert_allclose(nlp.design_vector.unscaled(w0), [0.1, 0.3, 0.7], rtol=1e-15)
-    np.testing.assert_allclose(w0[:3] * [0.29, 0.7, 1.3], [0.1, 0.3, 0.7], rtol=1e-15)  # widths
+    widths = [hi - lo for lo, hi in (sy.DEFAULT_BOUNDS[nm] for nm in ("R-r", "L1", "L2"))]
+    np.testing.assert_allclose(w0[:3] * widths, [0.1, 0.3, 0.7], rtol=1e-15)
     poses = nlp.condition_poses
     assert sy.evaluate_values(problem, start, poses).n_unreachable > 0
     robot = Robot(sy.design_with(WU, start))

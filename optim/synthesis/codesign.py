@@ -25,6 +25,7 @@ from ..status import InfeasibleError, SolverError, SolveResult, check_status
 from ..topp import make_grid
 from .constraints import coefficient_blocks, cycle_coefficient_function, cycle_rows, one_sided_samples
 from .judge import evaluate
+from .multipliers import ACTIVE_TOL, Multipliers, Price, row_prices
 from .nlp import IPOPT_OPTIONS, SynthesisNLP, default_start, solve_ipopt
 from .problems import CycleProblem, KinematicProblem
 from .space import design_with
@@ -52,6 +53,14 @@ BINDING_TOL = 1e-4
 CYCLE_IPOPT_OPTIONS = {**IPOPT_OPTIONS, "ipopt.tol": 1e-8, "ipopt.max_iter": 500,
                        "ipopt.hessian_approximation": "limited-memory",
                        "ipopt.limited_memory_max_history": 12}
+#: The same for a warm start from a neighbouring problem's primal and dual solution (the
+#: epsilon-constraint chains of :mod:`.pareto`): IPOPT keeps the given point and multipliers
+#: (``warm_start_init_point``) and starts with a small barrier parameter instead of pushing
+#: the point back into the interior.
+CYCLE_WARM_OPTIONS = {**CYCLE_IPOPT_OPTIONS, "ipopt.warm_start_init_point": "yes",
+                      "ipopt.mu_init": 1e-6, "ipopt.warm_start_bound_push": 1e-9,
+                      "ipopt.warm_start_mult_bound_push": 1e-9,
+                      "ipopt.warm_start_slack_bound_push": 1e-9}
 
 
 @dataclass
@@ -80,6 +89,8 @@ class CycleResult(SolveResult):
     start : dict of str to float
     start_cycle_time : float
         The NLP's objective at the starting point (the start design's time on the NLP grid).
+    multipliers : Multipliers
+        Every bound, constraint and motion limit with its price in s (:mod:`.multipliers`).
     """
 
     problem: CycleProblem | None = None
@@ -94,6 +105,7 @@ class CycleResult(SolveResult):
     min_margin: dict[str, float] = field(default_factory=dict)
     start: dict[str, float] = field(default_factory=dict)
     start_cycle_time: float = math.nan
+    multipliers: Multipliers | None = None
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready summary: objective, binding limits, constraints, status, times."""
@@ -102,6 +114,7 @@ class CycleResult(SolveResult):
                 "values": self.values, "binding": self.binding, "active": self.active,
                 "min_condition": self.min_condition, "min_margin": self.min_margin,
                 "start": self.start, "start_cycle_time": self.start_cycle_time,
+                "multipliers": self.multipliers.as_dict() if self.multipliers else None,
                 "solver": self.stats.solver, "iterations": self.stats.iterations,
                 "times": self.stats.times, "total_time": self.stats.total_time,
                 "problem": self.problem.as_dict() if self.problem else None}
@@ -157,11 +170,10 @@ class CycleNLP(SynthesisNLP):
 
     def __init__(self, problem: CycleProblem):
         start = time.perf_counter()
-        g_kin, lbg, ubg = self._kinematic_part(problem, 1, problem.k_min)
+        g_kin, lbg, ubg = self._kinematic_part(problem, 1)
         dv, u = self.design_vector, self.u
         x, values, n = dv.x, dv.values, u.shape[0]
         coefficients = cycle_coefficient_function(problem.design)
-        self.n_kinematic = len(lbg)
         dvec = ca.vertcat(*(values[nm] for nm in DESIGN_PATH_VALUES))
         self.paths = problem.tool_paths()
         self.grids, speeds, blocks, moves = [], [], [], []
@@ -199,9 +211,11 @@ class CycleNLP(SynthesisNLP):
                                 for s in self.grids])
         self.lbw = np.concatenate([dv.lower, np.full(n, 1e-6), sd_lo])
         self.ubw = np.concatenate([dv.upper, np.full(n, np.inf), sd_hi])
-        self.values = ca.Function("cycle_values", [w], [objective, g, *moves])
-        self.solver = ca.nlpsol("cycle_synthesis", "ipopt", {"x": w, "f": objective, "g": g},
+        self.values = ca.Function("cycle_values", [w, self.k_param], [objective, g, *moves])
+        self.solver = ca.nlpsol("cycle_synthesis", "ipopt", self._nlp(w, objective, g),
                                 CYCLE_IPOPT_OPTIONS)
+        self.warm_solver = ca.nlpsol("cycle_synthesis_warm", "ipopt", self._nlp(w, objective, g),
+                                     CYCLE_WARM_OPTIONS)
         self.build_time = time.perf_counter() - start
 
     def initial_guess(self, start: Mapping[str, float]) -> np.ndarray:
@@ -233,8 +247,25 @@ class CycleNLP(SynthesisNLP):
             i += 2 * r * m
         return dict(sorted(counts.items(), key=lambda kv: -kv[1]))
 
-    def solve(self, start: Mapping[str, float] | None = None) -> CycleResult:
-        """Solve from ``start`` (varied variables by name; default :func:`default_cycle_start`).
+    def _cycle_prices(self, values, min_condition: float, duals) -> list[Price]:
+        """The kinematic prices, one per motion limit row, and the cap on ``L1 + L2``."""
+        out = self._prices(values, min_condition, duals)
+        i0 = self.n_kinematic
+        cap = self.problem.max_length
+        i1 = len(duals["g"]) - (cap is not None)
+        out += row_prices(self.row_names, duals["g"][i0:i1], duals["lam_g"][i0:i1])
+        if cap is not None:
+            v = float(duals["g"][-1])
+            out.append(Price(f"L1 + L2 <= {cap:g}", "constraint", v, cap, "m",
+                             -float(duals["lam_g"][-1]), v >= cap - ACTIVE_TOL))
+        return out
+
+    def solve(self, start: Mapping[str, float] | None = None, *,
+              warm: CycleResult | None = None) -> CycleResult:
+        """Solve from ``start`` (varied variables by name; default :func:`default_cycle_start`),
+        or from ``warm``: the solution of a problem of the same shape (same variables, samples
+        and grid sizes, e.g. a neighbouring level of a Pareto front), its decision vector and
+        multipliers.
 
         Raises
         ------
@@ -247,16 +278,20 @@ class CycleNLP(SynthesisNLP):
             Any other failure (iteration limit, numerical breakdown).
         """
         problem = self.problem
-        start, stats, w0 = self._begin(start, default_cycle_start, complete=True)
-        start_time = float(self.values(w0)[0])
-        w, status, message = solve_ipopt(
+        if warm is not None:
+            start = {nm: warm.values[nm] for nm in problem.vary}
+        start, stats, w0 = self._begin(start, default_cycle_start, complete=True,
+                                       w0=None if warm is None else warm.solution["w"])
+        start_time = float(self.values(w0, problem.k_min)[0])
+        w, status, message, duals = solve_ipopt(
             self, w0, stats, "cycle synthesis",
             f"no design within the bounds {problem.bounds} reaches the cylinder "
             f"{problem.workspace.as_dict()} with inverse condition >= {problem.k_min} and follows "
-            f"the cycles (locally, from {start})")
+            f"the cycles (locally, from {start})",
+            duals=None if warm is None else warm.solution["duals"])
         with stats.timer("check"):
             values, design, ev, min_margin, active = self._judge(w, "cycle", message)
-            out = self.values(w)
+            out = self.values(w, problem.k_min)
         result = CycleResult(status=status, message=message, stats=stats, problem=problem,
                              values=values, start=start, start_cycle_time=start_time,
                              design=design, cycle_time=float(out[0]),
@@ -265,9 +300,11 @@ class CycleNLP(SynthesisNLP):
                              binding=self._binding(np.asarray(out[1]).ravel()),
                              min_condition=ev.min_condition, min_margin=min_margin,
                              active=active)
-        result.solution = {"w": w}
+        result.solution = {"w": w, "duals": duals}
         if problem.max_length is not None and ev.objective > problem.max_length - 1e-7:
             result.active.append(f"L1 + L2 <= {problem.max_length}")
+        result.multipliers = Multipliers("cycle time", "s", tuple(self._cycle_prices(
+            values, ev.min_condition, duals)))
         check_status(status, message)
         return result
 

@@ -31,8 +31,9 @@ from ..status import (
     check_status,
     from_ipopt,
 )
-from .constraints import kinematic_block, point_function, symmetric_samples
+from .constraints import OFFSET_CLEARANCE, kinematic_block, point_function, symmetric_samples
 from .judge import evaluate, evaluate_values, margin_summary, n_unassembled, point_values
+from .multipliers import Multipliers, Price, design_prices, kinematic_prices
 from .problems import KinematicProblem
 from .space import design_with, latin_hypercube
 
@@ -80,6 +81,9 @@ class SynthesisResult(SolveResult):
         Constraints that bind at the optimum (margin below 1e-6, or a variable on its bound).
     start : dict of str to float
         The starting values.
+    multipliers : Multipliers
+        Every bound and constraint with its price (IPOPT's multipliers, :mod:`.multipliers`);
+        ``multipliers.active`` are the binding ones.
     """
 
     problem: KinematicProblem | None = None
@@ -90,6 +94,7 @@ class SynthesisResult(SolveResult):
     min_margin: dict[str, float] = field(default_factory=dict)
     active: list[str] = field(default_factory=list)
     start: dict[str, float] = field(default_factory=dict)
+    multipliers: Multipliers | None = None
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready summary: objective, constraints at the optimum, status, times."""
@@ -97,6 +102,7 @@ class SynthesisResult(SolveResult):
                 "objective": self.objective, "values": self.values,
                 "min_condition": self.min_condition, "min_margin": self.min_margin,
                 "active": self.active, "start": self.start,
+                "multipliers": self.multipliers.as_dict() if self.multipliers else None,
                 "solver": self.stats.solver, "iterations": self.stats.iterations,
                 "times": self.stats.times, "total_time": self.stats.total_time,
                 "problem": self.problem.as_dict() if self.problem else None}
@@ -192,14 +198,19 @@ def _active(problem, values, min_margin, min_condition) -> list[str]:
     return out
 
 
-def solve_ipopt(nlp, w0: np.ndarray, stats: SolveStats, what: str, infeasible: str):
-    """Run ``nlp.solver`` from ``w0`` within its bounds (``nlp.lbw``, ``ubw``, ``lbg``, ``ubg``);
-    map IPOPT's status (``stats`` gets the solve time and iterations).
+def solve_ipopt(nlp, w0: np.ndarray, stats: SolveStats, what: str, infeasible: str, *,
+                duals: Mapping[str, np.ndarray] | None = None):
+    """Run ``nlp.solver`` from ``w0`` within its bounds (``nlp.lbw``, ``ubw``, ``lbg``, ``ubg``)
+    with its parameters ``nlp.p``; map IPOPT's status (``stats`` gets the solve time and
+    iterations). ``duals`` (``lam_x``, ``lam_g`` of an earlier solve of a problem of the same
+    shape) start IPOPT's multipliers too, with the solver ``nlp.warm_solver``.
 
     Returns
     -------
-    (w, status, message)
-        IPOPT's point, the mapped status (a success) and a message naming IPOPT's own status.
+    (w, status, message, duals)
+        IPOPT's point, the mapped status (a success), a message naming IPOPT's own status, and
+        ``{"g", "lam_x", "lam_g", "lam_p"}`` (constraint values and multipliers, numpy) for
+        :mod:`.multipliers`.
 
     Raises
     ------
@@ -209,8 +220,12 @@ def solve_ipopt(nlp, w0: np.ndarray, stats: SolveStats, what: str, infeasible: s
         Any other failure.
     """
     with stats.timer("solve"):
-        sol = nlp.solver(x0=w0, lbx=nlp.lbw, ubx=nlp.ubw, lbg=nlp.lbg, ubg=nlp.ubg)
-    native = nlp.solver.stats()
+        if duals is None:
+            solver, extra = nlp.solver, {}
+        else:
+            solver, extra = nlp.warm_solver, {"lam_x0": duals["lam_x"], "lam_g0": duals["lam_g"]}
+        sol = solver(x0=w0, p=nlp.p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=nlp.lbg, ubg=nlp.ubg, **extra)
+    native = solver.stats()
     stats.iterations = int(native.get("iter_count", 0))
     status = from_ipopt(native.get("return_status", ""))
     message = f"IPOPT: {native.get('return_status')} after {stats.iterations} iterations"
@@ -218,7 +233,8 @@ def solve_ipopt(nlp, w0: np.ndarray, stats: SolveStats, what: str, infeasible: s
         raise InfeasibleError(f"{what} is infeasible: {message}; {infeasible}")
     if not status.is_success:
         raise SolverError(f"{what} failed: {message}", status=status)
-    return np.asarray(sol["x"]).ravel(), status, message
+    duals = {k: np.asarray(sol[k]).ravel() for k in ("g", "lam_x", "lam_g", "lam_p")}
+    return np.asarray(sol["x"]).ravel(), status, message, duals
 
 
 class SynthesisNLP:
@@ -227,16 +243,48 @@ class SynthesisNLP:
     starting point and the numpy judgement of IPOPT's point. Subclasses set ``solver``, ``lbw``,
     ``ubw``, ``lbg``, ``ubg`` and ``build_time`` and define ``initial_guess``."""
 
-    def _kinematic_part(self, problem, level: int, k) -> tuple[Any, list[float], list[float]]:
-        """Set the samples and the design vector; return the kinematic rows with their bounds."""
+    def _kinematic_part(self, problem, level: int, k=None) -> tuple[Any, list[float], list[float]]:
+        """Set the samples and the design vector; return the kinematic rows with their bounds.
+
+        ``k`` is the inverse-condition bound of the rows: a decision variable, or None for
+        ``problem.k_min`` as the NLP's parameter ``p`` (so that IPOPT's ``lam_p`` prices it)."""
         self.problem = problem
+        self.k_param = ca.MX.sym("k_min") if k is None else None
+        self.p = [problem.k_min] if k is None else []
         self.poses = problem.workspace.samples(level)
         self.condition_poses = symmetric_samples(problem.workspace, level)[1]
         self.point = point_function(problem.design)
         self.design_vector = _DesignVector(problem)
         self.u = ca.MX.sym("u", self.condition_poses.shape[0])
-        return kinematic_block(problem.workspace, level, self.design_vector.values, self.u, k,
-                               problem.design)
+        self.n_reach = symmetric_samples(problem.workspace, level)[0].shape[0]
+        g, lbg, ubg = kinematic_block(problem.workspace, level, self.design_vector.values, self.u,
+                                      self.k_param if k is None else k, problem.design)
+        self.n_kinematic = len(lbg)
+        return g, lbg, ubg
+
+    def _nlp(self, w, objective, g) -> dict[str, Any]:
+        """The ``nlpsol`` problem dictionary (with the parameter ``k_min`` when there is one)."""
+        out = {"x": w, "f": objective, "g": g}
+        if self.k_param is not None:
+            out["p"] = self.k_param
+        return out
+
+    def _prices(self, values: Mapping[str, float], min_condition: float,
+                duals: Mapping[str, np.ndarray]) -> list[Price]:
+        """Prices of the design bounds and the kinematic rows (:mod:`.multipliers`)."""
+        problem = self.problem
+        nk = self.n_kinematic
+        clearance = [(f"R-r + L1 cos({nm}) >= {OFFSET_CLEARANCE:g}", OFFSET_CLEARANCE)
+                     for nm in ("theta_min", "theta_max")]
+        n_cond = nk - 4 * self.n_reach - len(clearance)
+        lam_p = duals["lam_p"]
+        out = design_prices(problem.vary, problem.bounds, values,
+                            duals["lam_x"][:len(problem.vary)])
+        out += kinematic_prices(duals["g"][:nk], duals["lam_g"][:nk], self.n_reach, n_cond,
+                                clearance, k_min=problem.k_min if lam_p.size else None,
+                                min_condition=min_condition,
+                                lam_k=float(lam_p[0]) if lam_p.size else None)
+        return out
 
     def _design_guess(self, start: Mapping[str, float]):
         """``(full values, scaled x0, u0, smallest sampled inverse condition)`` for a start
@@ -246,16 +294,24 @@ class SynthesisNLP:
         u0, k0 = _condition_guess(problem.design, full, self.condition_poses, problem.k_min)
         return full, self.design_vector.scaled(full), u0, k0
 
-    def _begin(self, start: Mapping[str, float] | None, default, *, complete: bool):
+    def _begin(self, start: Mapping[str, float] | None, default, *, complete: bool,
+               w0: np.ndarray | None = None):
         """The checked start (``default(problem, poses)`` when None), fresh stats with the build
-        time, and the initial decision vector."""
+        time, and the initial decision vector (``w0`` clipped to the bounds when given, else
+        :meth:`initial_guess`)."""
         problem = self.problem
         start = default(problem, self.poses) if start is None else dict(start)
         _check_start(problem, start, self.poses, complete=complete)
         stats = SolveStats(solver="ipopt", attempts=1)
         stats.times["build"] = self.build_time
         with stats.timer("initial_guess"):
-            w0 = self.initial_guess(start)
+            if w0 is None:
+                w0 = self.initial_guess(start)
+            elif w0.shape != self.lbw.shape:
+                raise InvalidInputError(f"a starting decision vector of {w0.shape[0]} values for "
+                                        f"an NLP of {self.lbw.shape[0]}")
+            else:
+                w0 = np.clip(w0, self.lbw, self.ubw)
         return start, stats, w0
 
     def _judge(self, w: np.ndarray, suffix: str, message: str):
@@ -301,7 +357,7 @@ class KinematicNLP(SynthesisNLP):
     def __init__(self, problem: KinematicProblem, *, level: int = 1):
         start = time.perf_counter()
         conditioning = problem.objective == "conditioning"
-        k = ca.MX.sym("k") if conditioning else problem.k_min
+        k = ca.MX.sym("k") if conditioning else None
         g, lbg, ubg = self._kinematic_part(problem, level, k)
         dv, u = self.design_vector, self.u
         x, values, n = dv.x, dv.values, u.shape[0]
@@ -319,8 +375,8 @@ class KinematicNLP(SynthesisNLP):
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         self.lbw = np.concatenate([dv.lower, np.full(n, 1e-6), [0.0] if conditioning else []])
         self.ubw = np.concatenate([dv.upper, np.full(n, np.inf), [1.0] if conditioning else []])
-        self.solver = ca.nlpsol("kinematic_synthesis", "ipopt",
-                                {"x": w, "f": objective, "g": g}, IPOPT_OPTIONS)
+        self.solver = ca.nlpsol("kinematic_synthesis", "ipopt", self._nlp(w, objective, g),
+                                IPOPT_OPTIONS)
         self.build_time = time.perf_counter() - start
 
     def initial_guess(self, start: Mapping[str, float]) -> np.ndarray:
@@ -345,7 +401,7 @@ class KinematicNLP(SynthesisNLP):
         """
         problem = self.problem
         start, stats, w0 = self._begin(start, default_start, complete=False)
-        w, status, message = solve_ipopt(
+        w, status, message, duals = solve_ipopt(
             self, w0, stats, "kinematic synthesis",
             f"no design within the bounds {problem.bounds} reaches the cylinder "
             f"{problem.workspace.as_dict()} with inverse condition >= {problem.k_min} (locally, "
@@ -357,6 +413,15 @@ class KinematicNLP(SynthesisNLP):
                                  min_condition=ev.min_condition, min_margin=min_margin,
                                  active=active)
         result.objective = (ev.objective if problem.objective == "length" else ev.min_condition)
+        prices = self._prices(values, ev.min_condition, duals)
+        if problem.objective == "conditioning":
+            # the NLP's objective is -k: the imposed L1 + L2 is an equality, always active
+            prices.append(Price(f"L1 + L2 = {problem.total_length:g}", "constraint",
+                                float(duals["g"][-1]), problem.total_length, "m",
+                                -float(duals["lam_g"][-1]), True))
+        result.multipliers = Multipliers(
+            "L1 + L2" if problem.objective == "length" else "-(smallest inverse condition)",
+            "m" if problem.objective == "length" else "-", tuple(prices))
         check_status(status, message)
         return result
 

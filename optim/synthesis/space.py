@@ -36,7 +36,7 @@ __all__ = [
 VARIABLES = ("R-r", "L1", "L2", "L3", "gear")
 #: Default bounds of each variable (m, or - for the gear ratio).
 DEFAULT_BOUNDS = {
-    "R-r": (0.01, 0.30),
+    "R-r": (0.01, 0.40),
     "L1": (0.10, 0.80),
     "L2": (0.20, 1.50),
     "L3": (0.02, 0.40),
