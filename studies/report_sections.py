@@ -23,6 +23,7 @@ from hybrid5.kinematics.dynamics import Dynamics
 
 from .report_base import Numbers, ReportConfig, Section, fmt, shared_dynamics
 from .report_base import table as markdown_table
+from .report_design import section_design
 from .report_smoothness import section_smoothness
 from .synthesis.cycle_results import CycleOptimum
 from .synthesis.results import StudyOptimum
@@ -582,4 +583,5 @@ SECTIONS: dict[str, Callable[[ReportConfig], Section]] = {
     "cyclemap": section_cyclemap,
     "mintime": section_mintime,
     "synthesis": section_synthesis,
+    "design": section_design,
 }

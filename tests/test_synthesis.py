@@ -566,3 +566,90 @@ def test_cycle_multistart_on_dask_finds_the_same_optimum(small_cycle):
     converged = np.isfinite(ms.objective)
     np.testing.assert_allclose(np.asarray(ms.objective)[converged], res.cycle_time, rtol=1e-6)
     assert ms.best.objective == pytest.approx(res.cycle_time, rel=1e-6)
+
+
+# --- multipliers: the price of each bound and constraint ------------------------------------------
+
+
+def test_kinematic_prices_match_finite_differences(optimum):
+    """lam_p prices k_min, lam_x an imposed bound: each against the re-solved optimum."""
+    mult = optimum.multipliers
+    assert {p.name for p in mult.active} >= {"inverse condition >= 0.3", "drive_max margin >= 0"}
+    assert "inverse condition >= 0.3" in optimum.active[-1]
+    h = 1e-4
+    up = sy.solve_kinematic(sy.KinematicProblem(WU, CYLINDER, k_min=0.3 + h))
+    down = sy.solve_kinematic(sy.KinematicProblem(WU, CYLINDER, k_min=0.3 - h))
+    fd = (up.objective - down.objective) / (2 * h)
+    assert mult.price("inverse condition >= 0.3").sensitivity == pytest.approx(fd, rel=1e-3)
+    # an upper bound on L2 below the optimum's 0.646 m becomes active, with the price of a bound
+    cap = 0.62
+    pb = sy.KinematicProblem(WU, CYLINDER, k_min=0.3, bounds={"L2": (0.2, cap)})
+    res = sy.solve_kinematic(pb)
+    price = res.multipliers.price(f"L2 <= {cap:g}")
+    assert price.active
+    assert price.sensitivity < 0
+    assert [p.name for p in res.multipliers.active if p.kind == "bound"] == [f"L2 <= {cap:g}"]
+    moved = [sy.solve_kinematic(sy.KinematicProblem(WU, CYLINDER, k_min=0.3,
+                                                    bounds={"L2": (0.2, cap + d)})).objective
+             for d in (h, -h)]
+    assert price.sensitivity == pytest.approx((moved[0] - moved[1]) / (2 * h), rel=1e-3)
+    # inactive bounds have no price
+    assert all(p.sensitivity == pytest.approx(0.0, abs=1e-8) for p in res.multipliers.prices
+               if p.kind == "bound" and not p.active)
+
+
+def test_cycle_prices_of_a_bound_and_a_torque_limit():
+    """The co-design on a coarse grid: an active gear bound and the price of a motion limit row
+    (every torque row of theta1 scaled by 1 + d) against finite differences."""
+    def solve(design, gear_hi):
+        pb = sy.CycleProblem(design, CYLINDER, k_min=0.3, vary=("L1", "gear"),
+                             bounds={"gear": (5.0, gear_hi)}, centres=SMALL_CENTRE,
+                             n_gridpoints=12)
+        return sy.solve_cycle(pb)
+
+    res = solve(WU, 40.0)
+    price = res.multipliers.price("gear <= 40")
+    assert price.active
+    assert price.sensitivity < 0
+    h = 0.05
+    fd = (solve(WU, 40.0 + h).cycle_time - solve(WU, 40.0 - h).cycle_time) / (2 * h)
+    assert price.sensitivity == pytest.approx(fd, rel=2e-2)
+    row = res.multipliers.price("joint torque theta1")
+    assert row.kind == "limit"
+    data = WU.to_dict()
+    d = 1e-3
+    times = []
+    for sign in (1, -1):
+        data["drives"]["motor_peak_torque"][0] = WU.drives.motor_peak_torque[0] * (1 + sign * d)
+        times.append(solve(Design.from_dict(data), 40.0).cycle_time)
+    assert row.sensitivity == pytest.approx((times[0] - times[1]) / (2 * d), rel=2e-2, abs=1e-6)
+
+
+def test_codesign_design_file_reproduces_the_cycle_time(tmp_path):
+    """hybrid5 synth --problem cycle names the active bounds, and its design.toml gives the
+    reported verified cycle time with hybrid5 topp --cycle --design at every centre."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from hybrid5.studies.cli import app
+
+    runner = CliRunner()
+    out = tmp_path / "cyc"
+    res = runner.invoke(app, ["synth", "--problem", "cycle", "--points", "0", "--gridpoints",
+                              "15", "--check-gridpoints", "150", "--vary", "R-r,L1,gear",
+                              "--out", str(out)], catch_exceptions=False)
+    assert res.exit_code == 0, res.output
+    assert "active bounds:" in res.output
+    assert "d objective / d limit" in res.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["optimum"]["multipliers"]["active"]
+    fine = summary["check"]["fine"]
+    for centre, reported in zip(fine["centres"], fine["cycle_times"], strict=True):
+        csv = tmp_path / "move.csv"
+        res = runner.invoke(app, ["topp", "--cycle", "--design", str(out / "design.toml"),
+                                  "--center", *map(str, centre), "--gridpoints", "150",
+                                  "--out", str(csv)], catch_exceptions=False)
+        assert res.exit_code == 0, res.output
+        duration = json.loads(csv.with_suffix(".json").read_text())["duration_s"]
+        assert 2 * duration == pytest.approx(reported, rel=1e-9)

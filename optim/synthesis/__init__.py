@@ -43,6 +43,10 @@ Modules
     The NLPs' shared machinery, the IPOPT run, the starting points, the kinematic NLP.
 :mod:`.codesign`
     The cycle (co-design) NLP.
+:mod:`.multipliers`
+    The price of every bound and constraint at an optimum (IPOPT's multipliers).
+:mod:`.pareto`
+    Epsilon-constraint Pareto fronts of the co-design (warm-started chains).
 
 The standard-cycle timer the cycle problem is checked with (``cycle_check``) is
 :mod:`hybrid5.optim.cycle`, shared with the cycle-time map. Every name below is importable from
@@ -82,6 +86,7 @@ from .judge import (
     n_unassembled,
     recheck,
 )
+from .multipliers import ACTIVE_TOL, Multipliers, Price
 from .nlp import (
     IPOPT_OPTIONS,
     START_CANDIDATES,
@@ -104,6 +109,7 @@ from .space import (
 )
 
 __all__ = [
+    "ACTIVE_TOL",
     "BINDING_TOL",
     "CYCLE_CHECK_GRIDPOINTS",
     "CYCLE_GRIDPOINTS",
@@ -131,7 +137,9 @@ __all__ = [
     "DesignEvaluation",
     "KinematicNLP",
     "KinematicProblem",
+    "Multipliers",
     "PrescribedCylinder",
+    "Price",
     "Recheck",
     "SynthesisNLP",
     "SynthesisResult",

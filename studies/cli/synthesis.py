@@ -141,6 +141,7 @@ def _print_kinematic(result, pb, kmin) -> None:
     typer.echo(f"  {values}")
     typer.echo(f"  smallest inverse condition {opt.min_condition:.6f} (k_min = {kmin}); "
                f"binding: {', '.join(opt.active) or 'none'}")
+    _print_prices(opt.multipliers)
     _print_recheck(result.recheck)
     sw = result.sweep
     if sw is not None and sw.best is not None:
@@ -151,6 +152,16 @@ def _print_kinematic(result, pb, kmin) -> None:
     if wc is not None:
         typer.echo(f"  workspace map confirms the cylinder: {wc.confirmed} "
                    f"({wc.n_nodes_inside} nodes)")
+
+
+def _print_prices(multipliers) -> None:
+    """The active bounds and constraints with their prices (IPOPT's multipliers)."""
+    lines = multipliers.lines() if multipliers is not None else []
+    bounds = [p.name for p in multipliers.active if p.kind == "bound"] if multipliers else []
+    typer.echo(f"  active bounds: {', '.join(bounds) or 'none (the optimum is interior to the box)'}")
+    typer.echo("  active bounds and constraints, with their price (IPOPT's multipliers):")
+    for line in lines or ["none"]:
+        typer.echo(f"    {line}")
 
 
 def _print_recheck(rc) -> None:
@@ -172,6 +183,7 @@ def _print_cycle(result, pb, kmin) -> None:
     typer.echo(f"  binding limits: {limits or 'none'}")
     typer.echo(f"  binding constraints: {', '.join(opt.active) or 'none'}; smallest inverse "
                f"condition {opt.min_condition:.6f} (k_min = {kmin})")
+    _print_prices(opt.multipliers)
     _print_recheck(result.recheck)
     sw, versus = result.sweep, result.versus_sweep
     if sw is not None and sw.best is not None:

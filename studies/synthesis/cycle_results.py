@@ -61,6 +61,9 @@ class CycleOptimum:
     solver, iterations, times, total_time
         As :class:`~.results.StudyOptimum` (times in s).
     problem : CycleProblem or None
+    multipliers : Multipliers or None
+        Every bound, constraint and motion limit with its price
+        (:class:`hybrid5.optim.synthesis.Multipliers`); ``multipliers.active`` bind.
     """
 
     status: str
@@ -80,6 +83,7 @@ class CycleOptimum:
     times: Mapping[str, float]
     total_time: float
     problem: sy.CycleProblem | None = None
+    multipliers: sy.Multipliers | None = None
 
     @classmethod
     def from_result(cls, res: sy.CycleResult) -> CycleOptimum:
@@ -90,7 +94,7 @@ class CycleOptimum:
                    start=dict(res.start), start_cycle_time=res.start_cycle_time,
                    solver=res.stats.solver, iterations=res.stats.iterations,
                    times=dict(res.stats.times), total_time=res.stats.total_time,
-                   problem=res.problem)
+                   problem=res.problem, multipliers=res.multipliers)
 
     def as_dict(self) -> dict[str, Any]:
         return {"status": self.status, "success": self.success, "message": self.message,
@@ -101,7 +105,8 @@ class CycleOptimum:
                 "start_cycle_time": self.start_cycle_time, "solver": self.solver,
                 "iterations": self.iterations, "times": dict(self.times),
                 "total_time": self.total_time,
-                "problem": self.problem.as_dict() if self.problem else None}
+                "problem": self.problem.as_dict() if self.problem else None,
+                "multipliers": self.multipliers.as_dict() if self.multipliers else None}
 
 
 # --- the base design and the checks -----------------------------------------------------------

@@ -70,6 +70,8 @@ class StudyOptimum:
     total_time : float
         Their sum (s).
     problem : KinematicProblem or None
+    multipliers : Multipliers or None
+        Every bound and constraint with its price (:class:`hybrid5.optim.synthesis.Multipliers`).
     """
 
     status: str
@@ -86,6 +88,7 @@ class StudyOptimum:
     times: Mapping[str, float]
     total_time: float
     problem: sy.KinematicProblem | None = None
+    multipliers: sy.Multipliers | None = None
 
     @classmethod
     def from_result(cls, res: sy.SynthesisResult) -> StudyOptimum:
@@ -94,7 +97,8 @@ class StudyOptimum:
                    min_condition=res.min_condition, min_margin=dict(res.min_margin),
                    active=tuple(res.active), start=dict(res.start), solver=res.stats.solver,
                    iterations=res.stats.iterations, times=dict(res.stats.times),
-                   total_time=res.stats.total_time, problem=res.problem)
+                   total_time=res.stats.total_time, problem=res.problem,
+                   multipliers=res.multipliers)
 
     def as_dict(self) -> dict[str, Any]:
         return {"status": self.status, "success": self.success, "message": self.message,
@@ -103,7 +107,8 @@ class StudyOptimum:
                 "active": list(self.active), "start": dict(self.start),
                 "solver": self.solver, "iterations": self.iterations,
                 "times": dict(self.times), "total_time": self.total_time,
-                "problem": self.problem.as_dict() if self.problem else None}
+                "problem": self.problem.as_dict() if self.problem else None,
+                "multipliers": self.multipliers.as_dict() if self.multipliers else None}
 
 
 # --- the base design and the workspace map ---------------------------------------------------

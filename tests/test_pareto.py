@@ -1,0 +1,106 @@
+"""Pareto fronts: dominance and its margin on known sets, the warm-started epsilon-constraint
+chain against cold solves, and the study (IPOPT front on Dask with its NSGA-II cross-check)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hybrid5.kinematics import Design
+from hybrid5.kinematics.errors import InvalidInputError
+from hybrid5.optim import synthesis as sy
+from hybrid5.optim.synthesis import pareto as pf
+
+WU = Design.load("wu2017")
+SENSES = pf.objective_senses(("cycle_time", "workspace_radius"))
+
+
+def test_non_dominated_and_margin_on_a_known_set():
+    # (time, radius): minimise the time, maximise the radius
+    F = np.array([[1.0, 0.3], [1.1, 0.4], [1.05, 0.3], [1.2, 0.35], [np.nan, 0.5]])
+    assert pf.non_dominated(F, SENSES).tolist() == [True, True, False, False, False]
+    P = np.array([[0.99, 0.302], [1.2, 0.5], [np.nan, 1.0]])
+    m = pf.domination_margin(F[:2], P, SENSES)
+    # (0.99, 0.302) dominates (1, 0.3) by min(1/0.99 - 1, 0.302/0.3 - 1) = 0.667 %
+    assert m[0] == pytest.approx(min(1 / 0.99 - 1, 0.302 / 0.3 - 1), rel=1e-12)
+    # nothing dominates (1.1, 0.4): the best is (1.2, 0.5), worse in time
+    assert m[1] == pytest.approx(max(min(1.1 / 1.2 - 1, 0.5 / 0.4 - 1),
+                                     min(1.1 / 0.99 - 1, 0.302 / 0.4 - 1)), rel=1e-12)
+    assert m[1] < 0
+    assert pf.domination_margin(F, np.full((1, 2), np.nan), SENSES).tolist() == [-np.inf] * 5
+    with pytest.raises(InvalidInputError, match="objective 'speed'"):
+        pf.objective_senses(("cycle_time", "speed"))
+
+
+def test_level_problem_moves_the_cylinder_and_its_centres():
+    pb = sy.CycleProblem(WU, sy.PrescribedCylinder(0.3, 0.2, -0.70), n_gridpoints=10)
+    wide = pf.level_problem(pb, "workspace_radius", 0.4)
+    assert wide.workspace.radius == 0.4
+    assert wide.workspace.z_top == -0.70
+    assert wide.centres == sy.default_centres(wide.workspace)
+    assert pf.level_problem(pb, "length", 0.95).max_length == 0.95
+    with pytest.raises(InvalidInputError, match="cycle_time is the NLP's objective"):
+        pf.level_problem(pb, "cycle_time", 0.3)
+
+
+def test_warm_chain_agrees_with_cold_solves_and_is_monotone():
+    """Each level warm-started from its neighbour (primal and dual) reaches the cold solve's
+    optimum; a wider cylinder is never faster."""
+    pb = sy.CycleProblem(WU, sy.PrescribedCylinder(0.3, 0.2, -0.70), vary=("R-r", "L1", "gear"),
+                         n_gridpoints=10)
+    chain = pf.epsilon_chain(pb, "workspace_radius", [0.3, 0.32], keep_results=True)
+    assert [p.success for p in chain] == [True, True]
+    assert [p.warm for p in chain] == [False, True]
+    cold = sy.solve_cycle(pf.level_problem(pb, "workspace_radius", 0.32))
+    assert chain[1].cycle_time == pytest.approx(cold.cycle_time, rel=1e-6)
+    assert chain[1].cycle_time >= chain[0].cycle_time * (1 - 1e-9)
+    # the numpy judge confirms the wider cylinder for the warm optimum
+    wide = pf.level_problem(pb, "workspace_radius", 0.32)
+    assert sy.evaluate(chain[1].result.design, wide.workspace.samples(1), 0.3).feasible
+    assert chain[1].iterations < cold.stats.iterations
+
+
+def test_config_refuses_bad_objectives():
+    from hybrid5.studies.pareto import ParetoConfig
+
+    with pytest.raises(InvalidInputError, match="expected cycle_time and one of"):
+        ParetoConfig(objectives=("workspace_radius", "cycle_time"))
+    with pytest.raises(InvalidInputError, match="levels"):
+        ParetoConfig(levels=(0.3,))
+
+
+def _check_study(study, tmp_path, n_min):
+    from hybrid5.studies.cli.common import write_atomic
+    from hybrid5.studies.pareto import write_pareto
+
+    assert len(study.front) >= n_min
+    F = study.front_objectives(timed=False)
+    assert pf.non_dominated(F, SENSES).all()
+    assert study.passed, f"largest domination {np.max(study.margin):.4%}"
+    paths = write_pareto(study, tmp_path, write=write_atomic)
+    for i, p in enumerate(study.front):
+        design = Design.load(tmp_path / "designs" / f"front-{i:02d}.toml")
+        assert pytest.approx(p.values["L1"], rel=1e-12) == design.geometry.L1
+    import xarray as xr
+
+    with xr.open_dataset(paths["front_nc"]) as ds:
+        np.testing.assert_allclose(ds["cycle_time_nlp"].values, F[:, 0])
+    assert paths["plot"].stat().st_size > 0
+
+
+def test_small_front_with_its_population_cross_check(tmp_path):
+    """A 3-level front on 2 Dask workers, NSGA-II (tiny) on the same cluster."""
+    from hybrid5.studies.pareto import ParetoConfig, run_pareto
+
+    config = ParetoConfig(levels=(0.28, 0.3, 0.32), vary=("R-r", "L1", "gear"), n_gridpoints=10,
+                          evaluation_gridpoints=40, population=8, generations=2)
+    _check_study(run_pareto(config), tmp_path, 3)
+
+
+@pytest.mark.slow
+def test_default_front_has_30_designs_undominated_by_nsga2(tmp_path):
+    """The issue's front: >= 30 non-dominated designs for (cycle time, radius), no IPOPT point
+    dominated by more than 0.5 % by NSGA-II's population (all timed by the verified TOPP)."""
+    from hybrid5.studies.pareto import ParetoConfig, run_pareto
+
+    _check_study(run_pareto(ParetoConfig()), tmp_path, 30)
