@@ -17,6 +17,7 @@ from . import dynamics as _dynamics  # noqa: E402, F401
 from . import kinematics as _kinematics  # noqa: E402, F401
 from . import mintime as _mintime  # noqa: E402, F401
 from . import pareto as _pareto  # noqa: E402, F401
+from . import payload as _payload  # noqa: E402, F401
 from . import report as _report  # noqa: E402, F401
 from . import smoothness as _smoothness  # noqa: E402, F401
 from . import synthesis as _synthesis  # noqa: E402, F401
