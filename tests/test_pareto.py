@@ -104,3 +104,22 @@ def test_default_front_has_30_designs_undominated_by_nsga2(tmp_path):
     from hybrid5.studies.pareto import ParetoConfig, run_pareto
 
     _check_study(run_pareto(ParetoConfig()), tmp_path, 30)
+
+
+def test_report_section_names_the_active_bounds_and_writes_the_codesign(tmp_path):
+    """The quick report's design section: active bounds named, the co-design's own design file
+    written, and that file gives the reported cycle time."""
+    import json
+
+    from hybrid5.studies.report import ReportConfig, run_report, write_report
+
+    report = run_report(ReportConfig(quick=True), only=("design",))
+    text = write_report(report, tmp_path).read_text()
+    assert "Active design bounds:" in text
+    assert "codesign_design.toml" in text
+    numbers = json.loads((tmp_path / "summary.json").read_text())["sections"]["design"]["numbers"]
+    assert numbers["codesign_active"]
+    design = Design.load(tmp_path / "codesign_design.toml")
+    check = sy.cycle_check(design, ((0.0, 0.0, -0.8125),))
+    assert check.cycle_time == pytest.approx(numbers["codesign_cycle_time_s"], rel=1e-12)
+    assert (tmp_path / "design_payload.png").stat().st_size > 10_000
