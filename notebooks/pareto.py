@@ -58,14 +58,16 @@ for line in optimum.multipliers.lines():
 
 # %%
 if __name__ == "__main__":
-    config = (ps.ParetoConfig(levels=(0.28, 0.3, 0.32), vary=("R-r", "L1", "gear"),
-                              n_gridpoints=10, evaluation_gridpoints=40, population=8,
-                              generations=2)
+    # quick: two levels, no population (the test suite runs the cross-check)
+    config = (ps.ParetoConfig(levels=(0.3, 0.32), vary=("R-r", "L1", "gear"), n_gridpoints=10,
+                              evaluation_gridpoints=40, generations=0)
               if QUICK else ps.ParetoConfig())
     front = ps.run_pareto(config)
     paths = ps.write_pareto(front, FIGURES / "pareto", write=write_atomic)
-    print(f"{len(front.front)} non-dominated designs of {len(front.levels)} levels; largest "
-          f"domination by NSGA-II {100 * max(front.margin):+.3f} % (passed: {front.passed})")
+    print(f"{len(front.front)} non-dominated designs of {len(front.levels)} levels")
+    if front.passed is not None:
+        print(f"largest domination by NSGA-II {100 * max(front.margin):+.3f} % "
+              f"(passed: {front.passed})")
     (FIGURES / "pareto.png").write_bytes(paths["plot"].read_bytes())
 
 # %% [markdown]
