@@ -119,7 +119,17 @@ def test_report_section_names_the_active_bounds_and_writes_the_codesign(tmp_path
     assert "codesign_design.toml" in text
     numbers = json.loads((tmp_path / "summary.json").read_text())["sections"]["design"]["numbers"]
     assert numbers["codesign_active"]
-    design = Design.load(tmp_path / "codesign_design.toml")
-    check = sy.cycle_check(design, ((0.0, 0.0, -0.8125),))
-    assert check.cycle_time == pytest.approx(numbers["codesign_cycle_time_s"], rel=1e-12)
+    # hybrid5 topp --cycle --design on the written file gives half the reported cycle time
+    from typer.testing import CliRunner
+
+    from hybrid5.studies.cli import app
+
+    csv = tmp_path / "move.csv"
+    done = CliRunner().invoke(app, ["topp", "--cycle", "--design",
+                                    str(tmp_path / "codesign_design.toml"), "--center", "0", "0",
+                                    "-0.8125", "--gridpoints", str(sy.CYCLE_CHECK_GRIDPOINTS),
+                                    "--out", str(csv)], catch_exceptions=False)
+    assert done.exit_code == 0, done.output
+    duration = json.loads(csv.with_suffix(".json").read_text())["duration_s"]
+    assert 2 * duration == pytest.approx(numbers["codesign_cycle_time_s"], rel=1e-9)
     assert (tmp_path / "design_payload.png").stat().st_size > 10_000

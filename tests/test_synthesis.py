@@ -625,9 +625,11 @@ def test_cycle_prices_of_a_bound_and_a_torque_limit():
     assert row.sensitivity == pytest.approx((times[0] - times[1]) / (2 * d), rel=2e-2, abs=1e-6)
 
 
+@pytest.mark.slow
 def test_codesign_design_file_reproduces_the_cycle_time(tmp_path):
     """hybrid5 synth --problem cycle names the active bounds, and its design.toml gives the
-    reported verified cycle time with hybrid5 topp --cycle --design at every centre."""
+    reported verified cycle time with hybrid5 topp --cycle --design at every centre (slow: the
+    whole study with its rechecks; the report's design section has the fast variant)."""
     import json
 
     from typer.testing import CliRunner

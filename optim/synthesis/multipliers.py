@@ -87,7 +87,8 @@ class Price:
 
     def describe(self, objective_unit: str) -> str:
         """One line: the bound, its value and its price."""
-        per = "per +100 % of the limit" if self.kind == "limit" else f"per {self.unit}"
+        per = ("per +100 % of the limit" if self.kind == "limit"
+               else "per unit" if self.unit == "-" else f"per {self.unit}")
         value = f"{self.value:.6g}" + ("" if self.unit == "-" else f" {self.unit}")
         return (f"{self.name} (at {value}): d objective / d limit = "
                 f"{self.sensitivity:+.4g} {objective_unit} {per}")
