@@ -34,7 +34,9 @@ __all__ = [
 
 #: Names of the design variables, in the order of every value vector.
 VARIABLES = ("R-r", "L1", "L2", "L3", "gear")
-#: Default bounds of each variable (m, or - for the gear ratio).
+#: Default bounds of each variable (m, or - for the gear ratio). R - r reaches 0.40 m so that the
+#: wu2017 co-design optimum (R - r = 0.321 m) is interior; with 0.30 m it sat on that bound
+#: (docs/pareto.md).
 DEFAULT_BOUNDS = {
     "R-r": (0.01, 0.40),
     "L1": (0.10, 0.80),
