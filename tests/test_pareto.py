@@ -133,3 +133,20 @@ def test_report_section_names_the_active_bounds_and_writes_the_codesign(tmp_path
     duration = json.loads(csv.with_suffix(".json").read_text())["duration_s"]
     assert 2 * duration == pytest.approx(numbers["codesign_cycle_time_s"], rel=1e-9)
     assert (tmp_path / "design_payload.png").stat().st_size > 10_000
+
+
+def test_cli_refuses_bad_input_before_any_work(tmp_path):
+    from typer.testing import CliRunner
+
+    from hybrid5.studies.cli import app
+
+    runner = CliRunner()
+    out = tmp_path / "front"
+    for args, message in ((["--objectives", "cycle_time,motor_torque"], "objective 'motor_torque'"),
+                          (["--objectives", "cycle_time,workspace_radius,length"],
+                           "three or more objectives are not implemented"),
+                          (["--levels", "0.2:0.3:x"], "--levels")):
+        done = runner.invoke(app, ["pareto", *args, "--out", str(out)])
+        assert done.exit_code == 2, done.output
+        assert message in done.output
+    assert not out.exists()

@@ -67,3 +67,14 @@ def test_config_refuses_bad_values():
         pl.PayloadConfig(n_masses=2)
     with pytest.raises(InvalidInputError, match="margin"):
         pl.PayloadConfig(margin=0.0)
+
+
+def test_cli_refuses_bad_input(tmp_path):
+    from typer.testing import CliRunner
+
+    from hybrid5.studies.cli import app
+
+    done = CliRunner().invoke(app, ["payload", "--masses", "2", "--out", str(tmp_path / "p")])
+    assert done.exit_code == 2
+    assert "n_masses = 2" in done.output
+    assert not (tmp_path / "p").exists()
