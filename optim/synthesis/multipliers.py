@@ -20,7 +20,9 @@ variable's bound (the NLP divides each variable by its bound width ``h``, so
 :math:`k_\min` (a parameter of the NLP: :math:`-\lambda_p`), a cap on :math:`L_1 + L_2`, and each
 cycle limit row (every torque or speed bound of one joint scaled by :math:`1 + \delta`:
 :math:`\partial f^*/\partial\delta = -\sum |\lambda_g|`, since the rows are already divided by
-their limits). A test checks each kind against a finite difference of re-solved optima.
+their limits). Tests check the price of k_min, of an active variable bound (kinematic and
+cycle problems) and of a torque-limit row against central finite differences of re-solved
+optima; the margin and clearance prices are the same ``-lam_g`` sums, not checked separately.
 """
 
 from __future__ import annotations
