@@ -10,8 +10,10 @@ Sections, in order (:mod:`.report_sections`): the seed paper redone (:mod:`.pape
 standard-cycle time-optimal motion (:mod:`hybrid5.optim.topp`), the price of smoothness (the
 jerk-limited cycle against the jerk limit, :mod:`.smoothness`, in :mod:`.report_smoothness`),
 the simplified dynamics' error
-(:mod:`.simplified_dynamics`), the workspace map, the cycle-time map, a free-path minimum-time
-motion and a small synthesis. A solve that fails raises
+(:mod:`.simplified_dynamics`), the workspace map, calibration and tolerances (in
+:mod:`.report_calibration`), the cycle-time map, a free-path minimum-time
+motion, a small synthesis and the dynamic identification (:mod:`.identification`, in
+:mod:`.report_identification`). A solve that fails raises
 :class:`~hybrid5.optim.status.SolverError`; nothing of a failed solve is reported.
 
 ``summary.json`` is strict JSON: a number that is not finite (a missing cylinder, an undefined
@@ -32,6 +34,7 @@ from hybrid5.kinematics.files import atomic_path, save_figure, write_json, write
 
 from .report_base import Numbers, ReportConfig, Section
 from .report_sections import SECTIONS
+from .trajectory_file import Trajectory, write_trajectory
 
 __all__ = ["SECTIONS", "Numbers", "Report", "ReportConfig", "Section", "run_report",
            "write_report"]
@@ -100,10 +103,8 @@ def _write_data(name: str, value: Any, out: Path) -> str:
         path = out / f"{name}.nc"
         with atomic_path(path) as tmp:
             value.to_netcdf(tmp)
-    elif hasattr(value, "to_csv"):
-        path = out / f"{name}.csv"
-        with atomic_path(path) as tmp:
-            value.to_csv(tmp)
+    elif isinstance(value, Trajectory):
+        path = write_trajectory(out / f"{name}.csv", value)
     else:
         path = write_json(out / f"{name}.json", value)
     return path.name

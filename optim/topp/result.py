@@ -2,14 +2,10 @@
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
-
-from hybrid5.kinematics.files import atomic_path
 
 from ..limits import MotionLimits
 from ..paths import JointPath
@@ -39,17 +35,6 @@ class TrajectorySamples:
     tool_speed: np.ndarray
     sddd: np.ndarray | None = None
     qddd: np.ndarray | None = None
-
-    def to_csv(self, path: str | Path) -> Path:
-        """Write columns ``t, q1..q5, qd1..qd5, qdd1..qdd5, tau1..tau5`` (SI units)."""
-        out = Path(path)
-        header = ["t"] + [f"{k}{j}" for k in ("q", "qd", "qdd", "tau") for j in range(1, 6)]
-        data = np.column_stack([self.t, self.q, self.qd, self.qdd, self.tau])
-        with atomic_path(out) as tmp, tmp.open("w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(header)
-            writer.writerows(data.tolist())
-        return out
 
 
 @dataclass
@@ -106,11 +91,15 @@ class ToppResult(SolveResult):
         return smp.q, smp.qd, smp.qdd
 
     def sample(self, rate: float = 1000.0, *, times=None) -> TrajectorySamples:
-        """Samples at ``rate`` Hz from 0 to the duration (end included), or at given ``times``."""
+        """Samples at ``rate`` Hz, ``t_k = k / rate`` (:func:`~hybrid5.optim.timing.sample_times`),
+        or at given ``times``; a time after the duration holds the end pose at rest."""
         if times is None:
             times = sample_times(self.duration, rate)
         s, sd, sdd = self.path_state(times)
         sddd = self.path_jerk(s)
+        held = np.atleast_1d(np.asarray(times, dtype=float)) > self.duration
+        sd, sdd = np.where(held, 0.0, sd), np.where(held, 0.0, sdd)
+        sddd = None if sddd is None else np.where(held, 0.0, sddd)
         q, qd, qdd, *qddd = self.joint_path.motion(s, sd, sdd, sddd)
         if self.dynamics is not None:
             tau = np.asarray(self.dynamics.inverse_dynamics(q, qd, qdd))
