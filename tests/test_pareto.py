@@ -89,12 +89,13 @@ def _check_study(study, tmp_path, n_min):
 
 
 def test_small_front_with_its_population_cross_check(tmp_path):
-    """A 3-level front on 2 Dask workers, NSGA-II (tiny) on the same cluster."""
+    """A 2-level front on 2 Dask workers, NSGA-II (tiny) on the same cluster: the plumbing; the
+    slow test below checks the issue's front."""
     from hybrid5.studies.pareto import ParetoConfig, run_pareto
 
-    config = ParetoConfig(levels=(0.28, 0.3, 0.32), vary=("R-r", "L1", "gear"), n_gridpoints=10,
-                          evaluation_gridpoints=40, population=8, generations=2)
-    _check_study(run_pareto(config), tmp_path, 3)
+    config = ParetoConfig(levels=(0.3, 0.32), vary=("R-r", "L1", "gear"), n_gridpoints=10,
+                          evaluation_gridpoints=40, population=6, generations=2)
+    _check_study(run_pareto(config), tmp_path, 2)
 
 
 @pytest.mark.slow
