@@ -24,6 +24,7 @@ from hybrid5.kinematics.dynamics import Dynamics
 from .report_base import Numbers, ReportConfig, Section, fmt, shared_dynamics
 from .report_base import table as markdown_table
 from .report_calibration import section_calibration
+from .report_design import section_design
 from .report_execution import section_execution
 from .report_identification import section_identification
 from .report_smoothness import section_smoothness
@@ -590,4 +591,5 @@ SECTIONS: dict[str, Callable[[ReportConfig], Section]] = {
     "mintime": section_mintime,
     "synthesis": section_synthesis,
     "identification": section_identification,
+    "design": section_design,
 }

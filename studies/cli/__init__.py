@@ -19,6 +19,8 @@ from . import dynamics as _dynamics  # noqa: E402, F401
 from . import identify as _identify  # noqa: E402, F401
 from . import kinematics as _kinematics  # noqa: E402, F401
 from . import mintime as _mintime  # noqa: E402, F401
+from . import pareto as _pareto  # noqa: E402, F401
+from . import payload as _payload  # noqa: E402, F401
 from . import report as _report  # noqa: E402, F401
 from . import simulate as _simulate  # noqa: E402, F401
 from . import smoothness as _smoothness  # noqa: E402, F401
