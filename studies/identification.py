@@ -25,6 +25,7 @@ from hybrid5.kinematics.errors import InvalidInputError
 from hybrid5.kinematics.mjcf import MujocoModel
 from hybrid5.kinematics.regressor import Regressor, with_body, with_drives
 from hybrid5.optim.identification import (
+    BaseParameters,
     ExcitationResult,
     FourierTrajectory,
     Identification,
@@ -33,13 +34,18 @@ from hybrid5.optim.identification import (
     identify,
     random_fourier,
 )
+from hybrid5.optim.identification.excitation import NLP_SAMPLES
+from hybrid5.optim.limits import MotionLimits, MotionState
+from hybrid5.optim.verify import Verification, check_motion
 
-__all__ = ["TRUE_COULOMB", "TRUE_SCALES", "TRUE_VISCOUS", "IdentificationConfig",
-           "IdentificationStudy", "held_out_motion", "mujoco_torques", "run_identification",
-           "simulated_log", "true_design"]
+__all__ = ["SCALE_RANGE", "TRUE_COULOMB", "TRUE_SCALES", "TRUE_VISCOUS", "IdentificationConfig",
+           "IdentificationStudy", "held_out_motion", "mujoco_torques", "plan_excitation",
+           "random_scales", "run_identification", "simulated_log", "true_design"]
 
-#: Mass factors of the simulated robot against the prior (15-500 % different), per body.
+#: Mass factors of the default simulated robot against the prior (25-200 % different), per body.
 TRUE_SCALES = {"payload": 3.0, "platform": 1.25, "arm": 1.3, "forearm": 1.5, "tool": 1.5}
+#: Range of the mass factors of :func:`random_scales` (15-500 % different).
+SCALE_RANGE = (1.15, 6.0)
 #: Friction of the simulated robot, joint side: Coulomb (N·m) and viscous (N·m·s/rad).
 TRUE_COULOMB = (0.3, 0.3, 0.3, 0.01, 0.01)
 TRUE_VISCOUS = (0.05, 0.05, 0.05, 0.002, 0.002)
@@ -47,6 +53,14 @@ TRUE_VISCOUS = (0.05, 0.05, 0.05, 0.002, 0.002)
 _BODY_KEYS = {"payload": ("payload_mass",), "platform": ("platform_mass",),
               "arm": ("arm_mass", "arm_inertia_com"), "forearm": ("forearm_mass",),
               "tool": ("tool_mass", "tool_inertia_axial", "tool_inertia_transverse")}
+
+
+def random_scales(seed: int, low: float = SCALE_RANGE[0], high: float = SCALE_RANGE[1]) -> dict:
+    """Mass factors of a random robot: each body's factor log-uniform in [``low``, ``high``]."""
+    if not 0 < low <= high:
+        raise InvalidInputError(f"scale range ({low!r}, {high!r}): expected 0 < low <= high")
+    f = np.exp(np.random.default_rng(seed).uniform(np.log(low), np.log(high), len(_BODY_KEYS)))
+    return dict(zip(_BODY_KEYS, f.tolist(), strict=True))
 
 
 def true_design(prior: Design, scales=None, *, coulomb=TRUE_COULOMB, viscous=TRUE_VISCOUS) -> Design:
@@ -107,6 +121,9 @@ class IdentificationConfig:
     harmonics : int
     max_iter : int
         IPOPT iterations of the excitation (0: the random series it would start from).
+    samples : int
+        Points of the period at which the excitation's NLP checks the limits (the result is
+        verified at the log rate).
     seed : int
     """
 
@@ -117,6 +134,7 @@ class IdentificationConfig:
     period: float = 4.0
     harmonics: int = 5
     max_iter: int = 300
+    samples: int = NLP_SAMPLES
     seed: int = 0
 
 
@@ -136,6 +154,8 @@ class IdentificationStudy:
     result : Identification
     predicted, nominal : (N, 5) arrays
         Held-out torques of the identified and of the prior model (N·m).
+    truth_verification : Verification
+        The simulated robot's torque and speed limits along the logged motion.
     """
 
     prior: Design
@@ -147,6 +167,7 @@ class IdentificationStudy:
     result: Identification
     predicted: np.ndarray
     nominal: np.ndarray
+    truth_verification: Verification
 
     def rms_error(self, torques: np.ndarray) -> np.ndarray:
         """RMS error (5,) of ``torques`` against the held-out true torques, over their peak."""
@@ -178,27 +199,54 @@ def held_out_motion(config: IdentificationConfig) -> FourierTrajectory:
     return random_fourier(harmonics=5, period=2.0, seed=config.seed + 101, fill=0.5)
 
 
-def run_identification(config: IdentificationConfig = IdentificationConfig()) -> IdentificationStudy:
-    """Excite, log (MuJoCo), identify and predict a held-out motion; see the module notes."""
+def plan_excitation(config: IdentificationConfig, regressor: Regressor, base=None) -> ExcitationResult | None:
+    """The optimised excitation of ``config`` on the prior's ``regressor`` (None: ``max_iter = 0``)."""
+    if config.max_iter <= 0:
+        return None
+    base = base_parameters(regressor) if base is None else base
+    return excite(regressor, base, harmonics=config.harmonics, period=config.period,
+                  rate=config.rate, seed=config.seed, max_iter=config.max_iter,
+                  samples=config.samples)
+
+
+def run_identification(config: IdentificationConfig = IdentificationConfig(), *,
+                       excitation: ExcitationResult | None = None,
+                       base: BaseParameters | None = None) -> IdentificationStudy:
+    """Excite, log (MuJoCo), identify and predict a held-out motion; see the module notes.
+
+    ``excitation`` (from :func:`plan_excitation`) and ``base`` (:func:`base_parameters` of the
+    prior) are reused when given: several robots, one plan.
+
+    Raises
+    ------
+    InvalidInputError
+        The simulated robot would exceed a drive limit on the excitation planned on the prior.
+    """
     prior = Design.load(config.design)
     truth = true_design(prior, config.scales)
     dyn = Dynamics(Robot(prior), jit=False)  # a few thousand states: compiling costs more
     reg = Regressor(dyn)
-    base = base_parameters(reg)
-    if config.max_iter > 0:
-        excitation = excite(reg, base, harmonics=config.harmonics, period=config.period,
-                            rate=config.rate, seed=config.seed, max_iter=config.max_iter)
+    base = base_parameters(reg) if base is None else base
+    excitation = excitation if excitation is not None else plan_excitation(config, reg, base)
+    if excitation is not None:
         trajectory = excitation.trajectory
     else:
-        excitation = None
         trajectory = random_fourier(harmonics=config.harmonics, period=config.period,
                                     seed=config.seed, fill=0.5)
     model = MujocoModel(truth)
     log = simulated_log(model, dyn, trajectory, config.rate, config.noise, config.seed + 1)
+    # the plan used the prior's torques: the heavier robot must stay within its drives too
+    truth_dyn = Dynamics(Robot(truth), jit=False)
+    state = MotionState(log["q"], log["qd"], log["qdd"], dynamics=truth_dyn)
+    checked = check_motion(MotionLimits.from_design(truth), state, t=log["t"],
+                           interval=np.arange(log["t"].size))
+    if not checked.passed:
+        raise InvalidInputError(f"the simulated robot exceeds its drives on the excitation: "
+                                f"{checked.failure()} (plan with a lower margin)")
     held = simulated_log(model, dyn, held_out_motion(config), config.rate, config.noise,
                          config.seed + 2)
     result = identify(reg, log["q"], log["qd"], log["qdd"], log["tau"], base=base)
     predicted = Dynamics(Robot(result.design), jit=False).inverse_dynamics(held["q"], held["qd"], held["qdd"])
     nominal = dyn.inverse_dynamics(held["q"], held["qd"], held["qdd"])
     return IdentificationStudy(prior, truth, excitation, trajectory, log, held, result,
-                               predicted, nominal)
+                               predicted, nominal, checked)

@@ -13,7 +13,6 @@ from hybrid5.kinematics.mjcf import MujocoModel
 from hybrid5.kinematics.regressor import Regressor, standard_parameters
 from hybrid5.optim.identification import (
     base_parameters,
-    excite,
     filter_log,
     identify,
     random_fourier,
@@ -25,6 +24,8 @@ from hybrid5.optim.verify import check_motion
 from hybrid5.studies.cli import app
 from hybrid5.studies.identification import (
     IdentificationConfig,
+    plan_excitation,
+    random_scales,
     run_identification,
     simulated_log,
     true_design,
@@ -185,37 +186,18 @@ def test_cli_identify_writes_a_loadable_design(tmp_path, log, truth, base):
     assert "expected a .toml file" in r.output
 
 
-def _check_study(study, prior, swing_bound):
-    assert study.log["t"].size == 1001
-    assert study.log["t"][-1] == 4.0
-    scales = np.array(list(vars(study.truth.body).values())) / np.array(
-        list(vars(prior.body).values()))
-    changed = scales[~np.isclose(scales, 1.0)]
-    assert changed.size >= 5
-    assert ((changed >= 1.15 - 1e-12) & (changed <= 6.0)).all()
-    ident, nominal = study.rms_error(study.predicted), study.rms_error(study.nominal)
-    assert (ident[:3] <= 0.02).all(), ident  # the three drive arms
-    assert ident[3] <= swing_bound, ident     # the swing
-    assert (nominal[:4] >= 0.10).all(), nominal
-    assert (nominal[:4] <= 0.20).all(), nominal
+@pytest.fixture(scope="module")
+def planned(regressor, base):
+    """The optimised excitation of the study (5 harmonics, limits at 30 points in the solve)."""
+    return plan_excitation(IdentificationConfig(), regressor, base)
 
 
-def test_mujoco_log_identifies_the_arms_within_two_percent(prior):
-    """The must-show, faster variant: 4 s at 250 Hz, masses 15-200 % off, 0.5 % torque noise,
-    MuJoCo torques, a held-out motion; the random Fourier excitation IPOPT would start from.
-
-    With it the swing's prediction is within 10 %: its torques are 1-2 % of its limit, so the
-    noise (0.5 % of the limit) is large; the optimised excitation (slow test) brings it to 2 %.
-    """
-    _check_study(run_identification(IdentificationConfig(max_iter=0)), prior, 0.10)
-
-
-@pytest.mark.slow
-def test_optimised_excitation_is_well_conditioned_and_within_limits(regressor, base, prior):
-    res = excite(regressor, base)
+def test_optimised_excitation_is_well_conditioned_and_within_limits(planned, regressor, base, prior):
+    res = planned
     assert res.success
     assert res.condition <= 100.0
     assert res.condition < res.condition_start
+    assert res.verification.passed  # at the log rate, 250 Hz
     # the project's verification, independently at 1 kHz
     t = res.trajectory.times(1000.0)
     motion = regressor.dynamics.task_inverse_dynamics(*res.trajectory.poses(t))
@@ -228,10 +210,49 @@ def test_optimised_excitation_is_well_conditioned_and_within_limits(regressor, b
     assert cond == pytest.approx(res.condition, rel=0.05)
 
 
+def _check_study(study, prior, swing_bound):
+    assert study.log["t"].size == 1001
+    assert study.log["t"][-1] == 4.0
+    scales = np.array(list(vars(study.truth.body).values())) / np.array(
+        list(vars(prior.body).values()))
+    changed = scales[~np.isclose(scales, 1.0)]
+    assert changed.size >= 5
+    assert ((changed >= 1.15 - 1e-12) & (changed <= 6.0)).all()
+    # the heavier robot stays within its own drive limits on the excitation planned on the prior
+    assert study.truth_verification.passed
+    ident, nominal = study.rms_error(study.predicted), study.rms_error(study.nominal)
+    assert (ident[:3] <= 0.02).all(), ident  # the three drive arms
+    assert ident[3] <= swing_bound, ident     # the swing
+    assert (nominal[:3] >= 0.10).all(), nominal
+    assert nominal[3] > ident[3], (nominal, ident)
+
+
+def test_random_scales_span_15_to_500_percent():
+    f = np.array([list(random_scales(seed).values()) for seed in range(200)])
+    assert f.shape == (200, 5)
+    assert f.min() >= 1.15
+    assert f.max() <= 6.0
+    assert f.min() < 1.3  # the whole range is drawn
+    assert f.max() > 5.0
+    with pytest.raises(InvalidInputError, match="scale range"):
+        random_scales(0, 2.0, 1.0)
+
+
+@pytest.mark.parametrize("robot", range(5))
+def test_mujoco_logs_of_random_robots_identify_arms_and_swing_within_two_percent(planned, base,
+                                                                                  prior, robot):
+    """The must-show: 4 s at 250 Hz of a robot whose masses (payload, platform, arms, forearms,
+    tool) each differ by a factor drawn from 1.15-6, 0.5 % torque noise, MuJoCo torques, the
+    optimised excitation; a held-out motion predicted within 2 % by the arms and the swing."""
+    study = run_identification(IdentificationConfig(scales=random_scales(robot)),
+                               excitation=planned, base=base)
+    _check_study(study, prior, 0.02)
+
+
 @pytest.mark.slow
-def test_mujoco_log_of_the_optimised_excitation(prior):
-    """The must-show in full: the optimised excitation, arms and swing within 2 %."""
-    study = run_identification(IdentificationConfig())
+def test_mujoco_log_of_the_default_robot_with_a_finer_excitation_grid(prior):
+    """The default robot (TRUE_SCALES) with the NLP's limits at 40 points: the same claim."""
+    study = run_identification(IdentificationConfig(samples=40))
     _check_study(study, prior, 0.02)
     assert study.excitation.condition <= 100.0
 

@@ -48,7 +48,7 @@ __all__ = ["DEFAULT_BOX", "NLP_SAMPLES", "ExcitationResult", "FourierTrajectory"
 #: Pose box (x, y, z in m; alpha, beta in rad) of the excitation, inside wu2017's workspace.
 DEFAULT_BOX = ((-0.18, 0.18), (-0.18, 0.18), (-0.98, -0.80), (-1.4, 1.4), (-3.0, 3.0))
 #: Samples of the period at which the NLP evaluates the regressor and the limits.
-NLP_SAMPLES = 40
+NLP_SAMPLES = 30
 
 
 @dataclass(frozen=True)
@@ -161,9 +161,9 @@ class ExcitationResult(SolveResult):
         return out
 
 
-def _column_norms(regressor, base, trajectory) -> np.ndarray:
-    """Column lengths (nb,) of the torque-limit-weighted base regressor at the NLP samples."""
-    t = np.arange(NLP_SAMPLES) * trajectory.period / NLP_SAMPLES
+def _column_norms(regressor, base, trajectory, samples) -> np.ndarray:
+    """Column lengths (nb,) of the torque-limit-weighted base regressor at ``samples`` points."""
+    t = np.arange(samples) * trajectory.period / samples
     motion = regressor.dynamics.task_inverse_dynamics(*trajectory.poses(t))
     Yb = base.columns(regressor(motion.q, motion.qd, motion.qdd))
     Yb = Yb / regressor.dynamics.design.drives.peak_torque[None, :, None]
@@ -181,7 +181,8 @@ def trajectory_condition(regressor: Regressor, base: BaseParameters, trajectory,
 
 def excite(regressor: Regressor, base: BaseParameters, *, box=DEFAULT_BOX, harmonics: int = 5,
            period: float = 4.0, rate: float = 250.0, margin: float = 0.85, seed: int = 0,
-           max_iter: int = 300, tol: float = 1e-3, limits: MotionLimits | None = None) -> ExcitationResult:
+           max_iter: int = 300, tol: float = 1e-3, samples: int = NLP_SAMPLES,
+           limits: MotionLimits | None = None) -> ExcitationResult:
     r"""An excitation trajectory: the series that minimises the regressor's condition number.
 
     Parameters
@@ -203,6 +204,9 @@ def excite(regressor: Regressor, base: BaseParameters, *, box=DEFAULT_BOX, harmo
         Of the random start.
     max_iter : int
         IPOPT iterations.
+    samples : int
+        Points of the period at which the NLP evaluates the regressor and the limits (a coarse
+        grid keeps the solve fast; the verification after it is at ``rate``).
     tol : float
         IPOPT's tolerance on its scaled optimality error (the objective is a logarithm, so 1e-3
         is a relative change of the condition measure of about 0.1 %).
@@ -235,28 +239,28 @@ def excite(regressor: Regressor, base: BaseParameters, *, box=DEFAULT_BOX, harmo
 
     with stats.timer("build"):
         a, b = ca.MX.sym("a", 5, harmonics), ca.MX.sym("b", 5, harmonics)
-        t = np.arange(NLP_SAMPLES) * period / NLP_SAMPLES
+        t = np.arange(samples) * period / samples
         X, Xd, Xdd = _series(start.centre, a, b, period, t, ca.mtimes)
-        q, qd, qdd, tau = dyn.symbolic.task.map(NLP_SAMPLES)(X, Xd, Xdd)
-        Y = regressor.symbolic.map(NLP_SAMPLES)(q, qd, qdd)           # (5, 28 M)
+        q, qd, qdd, tau = dyn.symbolic.task.map(samples)(X, Xd, Xdd)
+        Y = regressor.symbolic.map(samples)(q, qd, qdd)               # (5, 28 M)
         Y = ca.mtimes(ca.diag(ca.DM(1.0 / drives.peak_torque)), Y)
         A = ca.vertcat(*ca.horzsplit(Y, N_PARAMETERS))[:, [int(i) for i in base.independent]]
-        # conditioning (columns normalised) plus accuracy (columns in the start's fixed units)
-        fixed = 1.0 / _column_norms(regressor, base, start)
-        eye = ca.DM.eye(base.count)
         G = ca.mtimes(A.T, A)
+        rest = ca.vertcat(*(ca.vec(r) for r in _rest_constraints(a, b, harmonics)))
+        g = ca.vertcat(rest, ca.vec(X), ca.vec(qd), ca.vec(tau))
+        w = ca.vertcat(ca.vec(a), ca.vec(b))
+        # conditioning (columns normalised) plus accuracy (columns in the start's fixed units)
+        fixed = 1.0 / _column_norms(regressor, base, start, samples)
+        eye = ca.DM.eye(base.count)
         norms = ca.sqrt(ca.diag(G))
         objective = (ca.log(ca.trace(ca.solve(G / ca.mtimes(norms, norms.T), eye)))
                      + ca.log(ca.trace(ca.solve(G * np.outer(fixed, fixed), eye))))
-        rest = ca.vertcat(*(ca.vec(r) for r in _rest_constraints(a, b, harmonics)))
-        g = ca.vertcat(rest, ca.vec(X), ca.vec(qd), ca.vec(tau))
         torque = margin * drives.peak_torque
         speed = margin * drives.max_speed
-        lbg = np.concatenate([np.zeros(rest.shape[0]), np.repeat(box[None, :, 0], NLP_SAMPLES, 0).ravel(),
-                              np.tile(-speed, NLP_SAMPLES), np.tile(-torque, NLP_SAMPLES)])
-        ubg = np.concatenate([np.zeros(rest.shape[0]), np.repeat(box[None, :, 1], NLP_SAMPLES, 0).ravel(),
-                              np.tile(speed, NLP_SAMPLES), np.tile(torque, NLP_SAMPLES)])
-        w = ca.vertcat(ca.vec(a), ca.vec(b))
+        lbg = np.concatenate([np.zeros(rest.shape[0]), np.repeat(box[None, :, 0], samples, 0).ravel(),
+                              np.tile(-speed, samples), np.tile(-torque, samples)])
+        ubg = np.concatenate([np.zeros(rest.shape[0]), np.repeat(box[None, :, 1], samples, 0).ravel(),
+                              np.tile(speed, samples), np.tile(torque, samples)])
         solver = ca.nlpsol("excitation", "ipopt", {"x": w, "f": objective, "g": g}, {
             "ipopt.hessian_approximation": "limited-memory", "ipopt.max_iter": int(max_iter),
             "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
