@@ -17,7 +17,7 @@
 #    Lagrangian with respect to the standard parameters, checked against the inverse dynamics;
 # 2. the base parameters (QR over random states): which masses lump together;
 # 3. an excitation trajectory (finite Fourier series, IPOPT; skipped with `HYBRID5_QUICK=1`,
-#    which uses the random series IPOPT starts from);
+#    which uses the random series IPOPT starts from, logged at 100 Hz);
 # 4. a MuJoCo-simulated log of a robot whose masses differ from `wu2017`, with torque noise,
 #    identified by weighted least squares and a physically consistent solution (cvxpy, Clarabel),
 #    and the prediction of a held-out motion.
@@ -65,7 +65,9 @@ for d in base.describe():
 # ## Identification from a MuJoCo-simulated log, and a held-out motion
 
 # %%
-study = run_identification(IdentificationConfig(max_iter=0 if QUICK else 300))
+# quick mode: the random series IPOPT starts from, logged at 100 Hz
+config = IdentificationConfig(max_iter=0, rate=100.0) if QUICK else IdentificationConfig()
+study = run_identification(config)
 if study.excitation is not None:
     print(f"excitation: condition number {study.excitation.condition:.1f}, random start "
           f"{study.excitation.condition_start:.1f}, verified: "

@@ -170,10 +170,6 @@ def test_cli_identify_writes_a_loadable_design(tmp_path, log, truth, base):
     back = Design.load(out)
     np.testing.assert_allclose(base.of(standard_parameters(back)),
                                base.of(standard_parameters(truth)), rtol=1e-3, atol=1e-6)
-    # positions only: rates and accelerations by the zero-phase filter
-    write_trajectory(path, Trajectory(t=log["t"], q=log["q"], tau=log["tau"]))
-    r = CliRunner().invoke(app, ["identify", "--in", str(path), "--out", str(out)])
-    assert r.exit_code == 0, r.output
     # a missing torque column: exit 2, nothing written
     write_trajectory(path, Trajectory(t=log["t"], q=log["q"], qd=log["qd"], qdd=log["qdd"]))
     out2 = tmp_path / "none.toml"
@@ -210,6 +206,19 @@ def test_optimised_excitation_is_well_conditioned_and_within_limits(planned, reg
     assert cond == pytest.approx(res.condition, rel=0.05)
 
 
+@pytest.mark.slow
+def test_cli_identify_positions_only_log(tmp_path, log, truth, base):
+    """A log without rates: the zero-phase filter gives them; the design is close to the truth."""
+    path = tmp_path / "log.csv"
+    write_trajectory(path, Trajectory(t=log["t"], q=log["q"], tau=log["tau"]))
+    out = tmp_path / "identified.toml"
+    r = CliRunner().invoke(app, ["identify", "--in", str(path), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    beta, expected = (base.of(standard_parameters(d)) for d in (Design.load(out), truth))
+    inertial = [i for i, n in enumerate(base.names) if not n.startswith(("viscous", "coulomb"))]
+    assert np.abs(beta[inertial] / expected[inertial] - 1).max() < 0.1
+
+
 def _check_study(study, prior, swing_bound):
     assert study.log["t"].size == 1001
     assert study.log["t"][-1] == 4.0
@@ -238,7 +247,8 @@ def test_random_scales_span_15_to_500_percent():
         random_scales(0, 2.0, 1.0)
 
 
-@pytest.mark.parametrize("robot", range(5))
+@pytest.mark.parametrize("robot", [0, 1, 3, pytest.param(2, marks=pytest.mark.slow),
+                                   pytest.param(4, marks=pytest.mark.slow)])
 def test_mujoco_logs_of_random_robots_identify_arms_and_swing_within_two_percent(planned, base,
                                                                                   prior, robot):
     """The must-show: 4 s at 250 Hz of a robot whose masses (payload, platform, arms, forearms,
