@@ -199,7 +199,8 @@ def held_out_motion(config: IdentificationConfig) -> FourierTrajectory:
     return random_fourier(harmonics=5, period=2.0, seed=config.seed + 101, fill=0.5)
 
 
-def plan_excitation(config: IdentificationConfig, regressor: Regressor, base=None) -> ExcitationResult | None:
+def plan_excitation(config: IdentificationConfig, regressor: Regressor,
+                    base: BaseParameters | None = None) -> ExcitationResult | None:
     """The optimised excitation of ``config`` on the prior's ``regressor`` (None: ``max_iter = 0``)."""
     if config.max_iter <= 0:
         return None
@@ -233,16 +234,16 @@ def run_identification(config: IdentificationConfig = IdentificationConfig(), *,
     else:
         trajectory = random_fourier(harmonics=config.harmonics, period=config.period,
                                     seed=config.seed, fill=0.5)
-    model = MujocoModel(truth)
-    log = simulated_log(model, dyn, trajectory, config.rate, config.noise, config.seed + 1)
     # the plan used the prior's torques: the heavier robot must stay within its drives too
-    truth_dyn = Dynamics(Robot(truth), jit=False)
-    state = MotionState(log["q"], log["qd"], log["qdd"], dynamics=truth_dyn)
-    checked = check_motion(MotionLimits.from_design(truth), state, t=log["t"],
-                           interval=np.arange(log["t"].size))
+    t = trajectory.times(config.rate)
+    motion = dyn.task_inverse_dynamics(*trajectory.poses(t))
+    state = MotionState(motion.q, motion.qd, motion.qdd, dynamics=Dynamics(Robot(truth), jit=False))
+    checked = check_motion(MotionLimits.from_design(truth), state, t=t, interval=np.arange(t.size))
     if not checked.passed:
         raise InvalidInputError(f"the simulated robot exceeds its drives on the excitation: "
                                 f"{checked.failure()} (plan with a lower margin)")
+    model = MujocoModel(truth)
+    log = simulated_log(model, dyn, trajectory, config.rate, config.noise, config.seed + 1)
     held = simulated_log(model, dyn, held_out_motion(config), config.rate, config.noise,
                          config.seed + 2)
     result = identify(reg, log["q"], log["qd"], log["qdd"], log["tau"], base=base)

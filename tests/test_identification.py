@@ -247,6 +247,13 @@ def test_random_scales_span_15_to_500_percent():
         random_scales(0, 2.0, 1.0)
 
 
+def test_a_robot_too_heavy_for_its_drives_is_refused(base):
+    """Twenty times the prior's masses: the excitation would exceed the arms' torque limit."""
+    heavy = dict.fromkeys(("payload", "platform", "arm", "forearm", "tool"), 20.0)
+    with pytest.raises(InvalidInputError, match=r"exceeds its drives.*joint torque theta\d"):
+        run_identification(IdentificationConfig(max_iter=0, scales=heavy), base=base)
+
+
 @pytest.mark.parametrize("robot", [0, 1, 3, pytest.param(2, marks=pytest.mark.slow),
                                    pytest.param(4, marks=pytest.mark.slow)])
 def test_mujoco_logs_of_random_robots_identify_arms_and_swing_within_two_percent(planned, base,
