@@ -28,7 +28,8 @@ every body point is an explicit function of :math:`q` and the Lagrangian needs n
 Velocities are forward derivatives (``casadi.jtimes``) of the positions, the forces reverse
 derivatives of :math:`T` and :math:`V`: exact to rounding, no finite differences. The CasADi
 functions are built once per :class:`Dynamics` and, by default, compiled with the system C
-compiler (CasADi JIT) so that a batch of :math:`10^5` states takes a fraction of a second.
+compiler (:mod:`.compiled`, cached on disk) so that a batch of :math:`10^5` states takes a
+fraction of a second.
 """
 
 from __future__ import annotations
@@ -37,13 +38,13 @@ import os
 import tempfile
 import warnings
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, partial
 from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
 
-from . import delta, wrist
+from . import compiled, delta, wrist
 from .derivatives import chain_derivatives
 from .design import JOINT_NAMES
 from .errors import InvalidInputError
@@ -306,8 +307,9 @@ class Dynamics:
         simplification, see ``studies/simplified_dynamics.py`` for its error).
     jit : bool
         Compile the hot functions (inverse dynamics, path coefficients, task form) with the
-        system C compiler through CasADi's JIT, once per object (about a second). Results are
-        identical; without it the interpreted CasADi graph is about 15 times slower.
+        system C compiler, cached on disk by design (:mod:`.compiled`: seconds once per design
+        and machine, then a cache hit), or through CasADi's JIT where the cache cannot be used.
+        Results are identical; without it the interpreted CasADi graph is about 15 times slower.
 
     Notes
     -----
@@ -340,17 +342,32 @@ class Dynamics:
         """The CasADi functions (built on first use, once per object)."""
         return SymbolicDynamics(self.robot, self.variant)
 
-    @cached_property
-    def _id_fn(self) -> ca.Function:
-        return compile_function(self.symbolic.inverse_dynamics, self.jit)
+    def _hot(self, function: ca.Function):
+        """Rows in, rows out: the compiled function from the disk cache (:mod:`.compiled`),
+        else the CasADi JIT of :func:`compile_function` (or the interpreted graph)."""
+        fallback = partial(self._uncompiled, function.name())
+        if not self.jit:
+            return fallback
+        return compiled.HotFunction(function, f"{self.design.digest}:{self.variant}", fallback)
+
+    def _uncompiled(self, name: str, *columns: np.ndarray) -> list[np.ndarray]:
+        """The symbolic function ``name`` through the JIT (built on first use) or interpreted."""
+        jitted = self.__dict__.setdefault("_jitted", {})
+        if name not in jitted:
+            jitted[name] = compile_function(getattr(self.symbolic, name), self.jit)
+        return self._call(jitted[name], *columns)
 
     @cached_property
-    def _path_fn(self) -> ca.Function:
-        return compile_function(self.symbolic.path_coefficients, self.jit)
+    def _id_fn(self):
+        return self._hot(self.symbolic.inverse_dynamics)
 
     @cached_property
-    def _task_fn(self) -> ca.Function:
-        return compile_function(self.symbolic.task, self.jit)
+    def _path_fn(self):
+        return self._hot(self.symbolic.path_coefficients)
+
+    @cached_property
+    def _task_fn(self):
+        return self._hot(self.symbolic.task)
 
     # --- validation ------------------------------------------------------------------------------
 
@@ -402,7 +419,7 @@ class Dynamics:
         rows, single = self._joints(q)
         rates = self._rows(qd, rows.shape[0], "qd", _RATE_NAMES)
         accs = self._rows(qdd, rows.shape[0], "qdd", _ACC_NAMES)
-        (tau,) = self._call(self._id_fn, rows, rates, accs)
+        (tau,) = self._id_fn(rows, rates, accs)
         if friction:
             tau = tau + self._friction(rates)
         return tau[0] if single else tau
@@ -461,7 +478,7 @@ class Dynamics:
         self.robot.ik(poses, strict=True)
         rates = self._rows(Xd, poses.shape[0], "Xd", tuple(f"{n}_dot" for n in POSE_NAMES))
         accs = self._rows(Xdd, poses.shape[0], "Xdd", tuple(f"{n}_ddot" for n in POSE_NAMES))
-        q, qd, qdd, tau = self._call(self._task_fn, poses, rates, accs)
+        q, qd, qdd, tau = self._task_fn(poses, rates, accs)
         if friction:
             tau = tau + self._friction(qd)
         out = (q, qd, qdd, tau)
@@ -504,7 +521,7 @@ class Dynamics:
         rows, single = self._joints(q)
         first = self._rows(dq, rows.shape[0], "dq", _RATE_NAMES)
         second = self._rows(ddq, rows.shape[0], "ddq", _ACC_NAMES)
-        a, b, c = self._call(self._path_fn, rows, first, second)
+        a, b, c = self._path_fn(rows, first, second)
         d = np.broadcast_to(self._viscous, first.shape) * first
         if friction:
             c = c + self._coulomb * np.sign(first)
