@@ -9,6 +9,7 @@ on all N poses.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -34,12 +35,13 @@ def reachable_sample(robot: Robot, n: int, seed: int = 0) -> tuple[np.ndarray, n
     return np.concatenate(joints)[:n], np.concatenate(poses)[:n]
 
 
-def best_time(fn, repeat: int = 5) -> float:
+def best_time(fn, repeat: int = 5, clock=time.perf_counter) -> float:
+    """Best of ``repeat`` runs of ``fn()`` (s) on ``clock`` (wall by default)."""
     best = np.inf
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = clock()
         fn()
-        best = min(best, time.perf_counter() - start)
+        best = min(best, clock() - start)
     return best
 
 
@@ -75,6 +77,12 @@ def main() -> None:
     robot = Robot(Design.load("wu2017"))
     joints, poses = reachable_sample(robot, args.n)
     t_ik = best_time(lambda: robot.ik(poses))
+    # CPU time, interleaved with the full verdict (every margin, reason and excess: the work
+    # Robot.ik did before its fast path, less the output assembly, so the ratio is a lower bound)
+    cpu_ik, cpu_full = np.inf, np.inf
+    for _ in range(5):
+        cpu_ik = min(cpu_ik, best_time(lambda: robot.ik(poses), 1, time.process_time))
+        cpu_full = min(cpu_full, best_time(lambda: robot.reachability(poses), 1, time.process_time))
     t_fk = best_time(lambda: robot.fk(joints))
     ik_err = np.abs(robot.ik(poses) - joints).max()
     fk_err = np.abs(robot.fk(robot.ik(poses)) - poses).max()
@@ -105,6 +113,10 @@ def main() -> None:
     ]
     for name, ik, fk in rows:
         print(f"{name:<38}{ik:>14,.0f}{fk:>14,.0f}{rate['ik'] / ik:>9.0f}x{rate['fk'] / fk:>9.0f}x")
+    print(f"IK by CPU time: {len(poses) / cpu_ik:,.0f} poses/s (target >= 10 M on one core); the "
+          f"full verdict with reasons (the path before): {len(poses) / cpu_full:,.0f} poses/s, "
+          f"ratio {cpu_full / cpu_ik:.2f}x (a shared machine: load average "
+          f"{os.getloadavg()[0]:.1f})")
     print(f"round trip on all {len(poses):,}: max |IK(FK(q)) - q| = {ik_err:.2e} rad, "
           f"max |FK(IK(X)) - X| = {fk_err:.2e} (m, rad)")
     print(f"scipy root agrees with the closed form (1e-9) on {root_ik_same:.1%} of IK and "

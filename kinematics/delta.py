@@ -18,11 +18,16 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from . import ops as op
+from . import wrist
 
 #: Azimuths of the three arms (rad), fixed by the conventions.
 ARM_AZIMUTHS = (0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0)
 ARM_DIRECTIONS = tuple((math.cos(phi), math.sin(phi)) for phi in ARM_AZIMUTHS)
+#: Rows per block of :func:`ik_blocks`: its ~10 temporaries of this size stay in L2 cache.
+IK_BLOCK = 8192
 
 
 def arm_frame_coordinates(p, arm: int, offset):
@@ -95,6 +100,126 @@ def arm_angle(a, e, b, L1, L2, *, elbow_out: bool = True):
 def arm_angles(p, offset, L1, L2, *, elbow_out: bool = True):
     """:func:`arm_ik` of the three arms: a tuple of three ``(theta, ratio)`` pairs."""
     return tuple(arm_ik(p, i, offset, L1, L2, elbow_out=elbow_out) for i in range(3))
+
+
+def ik_blocks(rows, design, tol, *, elbow_out: bool = True):
+    """Inverse kinematics of an ideal design and its verdict, in blocks of :data:`IK_BLOCK` rows.
+
+    :func:`hybrid5.kinematics.wrist.platform_from_tip`, then :func:`arm_angles_met` on each
+    block, so that the temporaries stay in cache; the swing range checked as in
+    :func:`hybrid5.kinematics.robot.reachability_margins`. The fast path of
+    :meth:`hybrid5.kinematics.Robot.ik`, bit-identical to its full path.
+
+    Parameters
+    ----------
+    rows : (N, 5) float array
+        Tool poses ``(x, y, z, alpha, beta)`` (m, rad), finite.
+    design : Design
+        Its ``geometry`` (``delta_offset``, ``L1``, ``L2``, ``L3``, ``tool_length``, m) and
+        ``limits``.
+    tol : float
+        Allowed negative margin.
+
+    Returns
+    -------
+    joints : (N, 5) array
+        ``(theta1, theta2, theta3, alpha, beta)`` (rad), not masked.
+    met : (N,) bool array
+        The row is reachable.
+    """
+    joints = np.empty_like(rows)
+    joints[:, 3:] = rows[:, 3:]
+    met = np.empty(rows.shape[0], dtype=bool)
+    g, limits = design.geometry, design.limits
+    with np.errstate(all="ignore"):  # unreachable rows become NaN angles and fail
+        for lo in range(0, rows.shape[0], IK_BLOCK):
+            cols = rows[lo:lo + IK_BLOCK].T
+            p = wrist.platform_from_tip(cols[:3], cols[3], g.L3, g.tool_length)
+            ok = met[lo:lo + IK_BLOCK]
+            np.greater_equal(cols[3] - limits.alpha_min, -tol, out=ok)
+            ok &= limits.alpha_max - cols[3] >= -tol
+            arm_angles_met(p, g.delta_offset, g.L1, g.L2, limits, tol, elbow_out=elbow_out,
+                           out=(joints[lo:lo + IK_BLOCK].T[:3], ok))
+    return joints, met
+
+
+def arm_angles_met(p, offset, L1, L2, limits, tol, *, elbow_out: bool = True, out=None):
+    r"""Numpy fast path of :func:`arm_angles` with the verdict of the per-arm margins.
+
+    The same floating-point operations in the same order as :func:`arm_ik` and the per-arm
+    margins of :func:`hybrid5.kinematics.robot.reachability_margins` (assembly
+    :math:`1 - |K/\rho|`, drive range, cone :math:`\sin(\mathrm{cone}) - |h_i\cdot p|/L_2`),
+    so the angles are bit-identical; but computed in place in a few reused ``(N,)`` buffers,
+    :math:`b^2 = z_0^2` once for the three arms, and each margin reduced at once to the
+    verdict ``margin >= -tol`` (NaN fails) instead of being kept.
+
+    Parameters
+    ----------
+    p : 3-tuple of (N,) float arrays
+        Platform centre (m).
+    offset, L1, L2 : float
+        ``R - r``, upper-arm and forearm lengths (m).
+    limits : JointLimits
+        ``theta_min``, ``theta_max``, ``cone`` (rad).
+    tol : float
+        Allowed negative margin.
+    out : tuple (thetas, met), optional
+        Where to write the result: a (3, N) float array (rows may be strided views) and an
+        (N,) bool array already holding the verdict of other conditions (it is and-ed in).
+
+    Returns
+    -------
+    thetas : (3, N) array
+        Drive angles (rad), NaN where an arm does not assemble.
+    met : (N,) bool array
+        Every per-arm margin is ``>= -tol`` (and ``met`` was true on entry).
+    """
+    x, y, b = p
+    bb, nb = b * b, np.negative(b)
+    sin_cone = np.sin(limits.cone)  # as op.sin in reachability_margins (numpy's, not libm's)
+    a, e, t, ratio = (np.empty_like(x) for _ in range(4))
+    thetas, met = (np.empty((3, *x.shape)), np.ones(x.shape, dtype=bool)) if out is None else out
+    ok = np.empty(x.shape, dtype=bool)
+
+    def require(margin):
+        np.greater_equal(margin, -tol, out=ok)
+        met.__iand__(ok)
+
+    for (c, s), theta in zip(ARM_DIRECTIONS, thetas, strict=True):
+        np.multiply(c, x, out=a)  # a = c x + s y - offset, e = -s x + c y (arm_frame_coordinates)
+        np.multiply(s, y, out=t)
+        a += t
+        a -= offset
+        np.multiply(-s, x, out=e)
+        np.multiply(c, y, out=t)
+        e += t
+        np.multiply(a, a, out=ratio)  # k = (L1^2 + a^2 + b^2 + e^2 - L2^2) / (2 L1) (arm_angle)
+        ratio += L1**2
+        ratio += bb
+        np.multiply(e, e, out=t)
+        ratio += t
+        ratio -= L2**2
+        ratio /= 2.0 * L1
+        np.multiply(a, a, out=t)
+        t += bb
+        np.sqrt(t, out=t)
+        ratio /= t  # K / rho
+        np.negative(a, out=a)
+        np.arctan2(a, nb, out=a)  # psi0
+        np.arcsin(ratio, out=t)
+        if elbow_out:
+            np.add(a, t, out=theta)
+        else:
+            a += math.pi
+            np.subtract(a, t, out=theta)
+        np.abs(ratio, out=t)
+        require(np.subtract(1.0, t, out=t))
+        require(np.subtract(theta, limits.theta_min, out=t))
+        require(np.subtract(limits.theta_max, theta, out=t))
+        np.abs(e, out=t)
+        t /= L2
+        require(np.subtract(sin_cone, t, out=t))
+    return thetas, met
 
 
 def virtual_elbow(theta, arm: int, offset, L1):

@@ -128,8 +128,8 @@ def as_rows(values, width: int, what: str, names: tuple[str, ...]) -> tuple[np.n
         raise InvalidInputError(
             f"{what}: expected shape ({width},) or (N, {width}) with columns {list(names)}, "
             f"got shape {arr.shape}")
-    bad = ~np.isfinite(rows)
-    if bad.any():
+    if not np.isfinite(rows).all():  # one pass in the usual case
+        bad = ~np.isfinite(rows)
         r, c = np.argwhere(bad)[0]
         raise InvalidInputError(
             f"{what}: row {r}, {names[c]} = {float(rows[r, c])!r}: every value must be finite "
@@ -289,7 +289,7 @@ class Robot:
         """Inverse kinematics: joints ``(theta1, theta2, theta3, alpha, beta)`` of tool poses.
 
         The wrist is inverted first (:func:`.wrist.platform_from_tip`), then each arm in closed
-        form (:func:`.delta.arm_ik`).
+        form (:func:`.delta.arm_ik`); on an ideal design in blocks (:func:`.delta.ik_blocks`).
 
         Parameters
         ----------
@@ -298,8 +298,7 @@ class Robot:
         branch : {"elbow_out", "elbow_in"}
             ``elbow_out`` (default, the conventions' branch) has the larger ``cos theta_i``.
         strict : bool
-            Raise :class:`UnreachablePoseError` for the first unreachable row instead of
-            returning NaN rows.
+            Raise :class:`UnreachablePoseError` for the first unreachable row, not a NaN row.
 
         Returns
         -------
@@ -313,8 +312,13 @@ class Robot:
         UnreachablePoseError
             With ``strict=True``, naming the row, the arm, the condition and the excess.
         """
-        rows, single = as_rows(poses, 5, "poses", POSE_NAMES)
-        verdict, _, thetas = self._pose_reachability(rows, _branch_flag(branch))
+        (rows, single), elbow_out = as_rows(poses, 5, "poses", POSE_NAMES), _branch_flag(branch)
+        if self._built is None:  # joints and verdict alone; the reasons only for a strict error
+            joints, met = delta.ik_blocks(rows, self.design, LIMIT_TOLERANCE, elbow_out=elbow_out)
+            if not strict or met.all():
+                joints[~met] = np.nan
+                return joints[0] if single else joints
+        verdict, _, thetas = self._pose_reachability(rows, elbow_out)
         joints = np.column_stack([*thetas, *self._wrist(rows[:, 3], rows[:, 4], -1.0)])
         return self._finish(joints, verdict, single, strict, rows, "pose", POSE_NAMES)
 
@@ -570,10 +574,8 @@ class SymbolicKinematics:
     """
 
     def __init__(self, robot: Robot):
-        X = ca.SX.sym("X", 5)
-        q = ca.SX.sym("q", 5)
-        pose = tuple(X[i] for i in range(5))
-        joints = tuple(q[i] for i in range(5))
+        X, q = ca.SX.sym("X", 5), ca.SX.sym("q", 5)
+        pose, joints = tuple(X[i] for i in range(5)), tuple(q[i] for i in range(5))
         p = robot._platform_of_pose(pose)
         solved = robot._thetas_of_platform(p, True)
         thetas = tuple(s[0] for s in solved)
@@ -581,7 +583,6 @@ class SymbolicKinematics:
         self.ik = ca.Function("ik", [X], [ca.vertcat(*thetas, *wrist_q)], ["X"], ["q"])
         margins, _ = robot._margins(p, thetas, tuple(s[1] for s in solved), wrist_q[0])
         self.margins = ca.Function("margins", [X], [ca.vertcat(*margins)], ["X"], ["m"])
-
         offset, L1 = robot._offset, robot._L1
         pq, _ = robot._platform_of_joints(joints[:3])
         tip = robot._tip_of_platform(pq, q[3])

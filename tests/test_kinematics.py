@@ -421,3 +421,41 @@ def test_fuzzed_input_never_crashes_or_lies(values):
         # every row returned as reachable is exact: check it through the other direction
         back = ROBOT.fk(out[ok]) if name == "ik" else ROBOT.ik(out[ok])
         np.testing.assert_allclose(back, values[ok], atol=1e-9 * max(1.0, np.abs(values[ok]).max(initial=1)))
+
+
+# --- the fast IK path (ideal designs: joints and the verdict alone, in blocks) -------------------
+
+
+@pytest.mark.parametrize("branch", ["elbow_out", "elbow_in"])
+def test_fast_ik_is_bit_identical_to_the_formulas_and_the_full_verdict(reachable_joints, branch):
+    """Robot.ik on an ideal design skips the reasons and excesses: its joints must equal the
+    closed form of :func:`delta.arm_angles` bit for bit and its NaN rows the rows that
+    :meth:`Robot.reachability` rejects, across several blocks, with ~20 % unreachable rows and
+    swing angles on either side of the tolerance at the limits."""
+    rng = np.random.default_rng(3)
+    poses = ROBOT.fk(reachable_joints)
+    poses = np.vstack([poses, poses + rng.normal(0.0, 0.05, poses.shape)])
+    poses[:4, 3] = LIM.alpha_max + np.array([0.0, 0.5e-12, 2e-12, -2e-12])
+    g = WU.geometry
+    p = wrist.platform_from_tip(tuple(poses.T[:3]), poses[:, 3], g.L3, g.tool_length)
+    with np.errstate(invalid="ignore"):  # |K/rho| > 1 on the unreachable rows
+        thetas = delta.arm_angles(p, g.delta_offset, g.L1, g.L2, elbow_out=branch == "elbow_out")
+    want = np.column_stack([*(t for t, _ in thetas), poses[:, 3:]])
+    verdict = ROBOT.reachability(poses, branch=branch)
+    want[~verdict.reachable] = np.nan
+    assert 0.05 < np.mean(~verdict.reachable) < 0.9 or branch == "elbow_in"  # all NaN there
+    with np.errstate(invalid="ignore"):  # the angles themselves, on every row
+        raw, _ = delta.arm_angles_met(p, g.delta_offset, g.L1, g.L2, LIM, 1e-12,
+                                      elbow_out=branch == "elbow_out")
+    assert np.array_equal(raw, np.array([t for t, _ in thetas]), equal_nan=True)
+    assert not verdict.reachable[2]  # beyond the swing tolerance
+    assert np.array_equal(ROBOT.ik(poses, branch=branch), want, equal_nan=True)
+    assert np.array_equal(ROBOT.ik(poses[7], branch=branch), want[7], equal_nan=True)
+
+
+def test_fast_ik_strict_still_names_the_reason():
+    poses = np.array([[0.0, 0.0, -0.9, 0.0, 0.0], [0.0, 0.0, -0.5, 0.0, 0.0]])
+    with pytest.raises(UnreachablePoseError, match="row 1") as err:
+        ROBOT.ik(poses, strict=True)
+    assert err.value.reason == ROBOT.reachability(poses).reason[1]
+    assert not np.isnan(ROBOT.ik(poses[:1], strict=True)).any()
