@@ -28,7 +28,7 @@ from hybrid5.optim.topp import (
     topp,
 )
 from hybrid5.optim.topp import solve as topp_solve
-from hybrid5.optim.topp.solvers import Profile
+from hybrid5.optim.topp.solvers import Profile, solve_toppra
 from hybrid5.studies.trajectory_file import Trajectory, read_trajectory, write_trajectory
 
 SUITE = yaml.safe_load((Path(__file__).parent / "data" / "topp_robustness.yaml").read_text())
@@ -361,3 +361,34 @@ def test_cli_cycle_and_exit_codes(tmp_path):
     assert res.exit_code == 3
     assert not (tmp_path / "bad.csv").exists()
     assert runner.invoke(app, ["topp", "--out", str(out)]).exit_code == 2
+
+
+# --- our passes of TOPP-RA against toppra's own ------------------------------------------------
+
+
+def test_reachability_passes_are_bit_identical_to_toppra(cycle, limits, dynamics, robot, design):
+    """solve_toppra runs the TOPP-RA passes itself (solvers.reachability_passes) on toppra's
+    seidel wrapper; toppra's compute_parameterization is the cross-check: same speeds, same
+    controllable sets, same status, bit for bit, on feasible, boundary-speed, uncontrollable
+    and infeasible grids."""
+    jp = JointPath(robot, line([-0.1, 0.0, -0.85, 0.0, 0.0], [0.1, 0.0, -0.85, 0.0, 0.0]))
+    weak = Limits(joint_torque=[1.0] * 5)  # cannot hold the arms against gravity
+    cases = [
+        (path_constraints(cycle, make_grid(cycle, 300), limits, dynamics), 0.0, 0.0),
+        (path_constraints(jp, make_grid(jp, 200), Limits(tool_speed=0.5, tool_acceleration=5.0)),
+         0.3, 0.1),
+        (path_constraints(jp, make_grid(jp, 200), Limits(tool_speed=0.5, tool_acceleration=0.5)),
+         0.5, 0.0),  # stopping from 0.5 m/s needs 0.25 m of the 0.2 m: not controllable
+        (path_constraints(cycle, make_grid(cycle, 100), weak, dynamics), 0.0, 0.0),
+    ]
+    statuses = []
+    for cons, sd0, sd1 in cases:
+        ours = solve_toppra(cons, sd0, sd1)
+        stock = solve_toppra(cons, sd0, sd1, stock=True)
+        assert ours.status is stock.status
+        assert np.array_equal(ours.x, stock.x, equal_nan=True)
+        assert np.array_equal(ours.controllable, stock.controllable, equal_nan=True)
+        statuses.append(ours.status)
+    assert statuses[:2] == [Status.OPTIMAL, Status.OPTIMAL]
+    assert not statuses[2].is_success
+    assert not statuses[3].is_success

@@ -12,7 +12,8 @@ from ..paths import JointPath
 from ..status import InfeasibleError, SolverError, Status, from_toppra
 from .constraints import PathConstraints
 
-__all__ = ["Profile", "raise_infeasible", "solve_toppra", "static_infeasibility"]
+__all__ = ["Profile", "raise_infeasible", "reachability_passes", "solve_toppra",
+           "static_infeasibility"]
 
 
 @dataclass
@@ -28,8 +29,14 @@ class Profile:
     controllable: np.ndarray | None = None
 
 
-def solve_toppra(cons: PathConstraints, sd_start: float, sd_end: float) -> Profile:
-    """TOPP-RA with the seidel LP wrapper on precomputed coefficients."""
+def solve_toppra(cons: PathConstraints, sd_start: float, sd_end: float, *,
+                 stock: bool = False) -> Profile:
+    """TOPP-RA with the seidel LP wrapper on precomputed coefficients.
+
+    The passes run in :func:`reachability_passes` (the same LPs, without toppra's per-step
+    Python overhead); ``stock=True`` runs toppra's own ``compute_parameterization`` instead, the
+    cross-check of the tests (the two agree bit for bit).
+    """
     import toppra.algorithm as algo  # lazy: toppra imports matplotlib.pyplot at module load
     from toppra.constraint import LinearConstraint
     from toppra.interpolator import AbstractGeometricPath
@@ -64,15 +71,19 @@ def solve_toppra(cons: PathConstraints, sd_start: float, sd_end: float) -> Profi
 
     instance = algo.TOPPRA([GridConstraint()], GridPath(), gridpoints=cons.s,
                            solver_wrapper="seidel")
-    toppra_log = logging.getLogger("toppra")
-    level = toppra_log.level
-    toppra_log.setLevel(logging.ERROR)  # its failures are reported through our status and notes
-    try:
-        with np.errstate(invalid="ignore"):  # a failed forward pass leaves NaN speeds
-            _, sd, _, K = instance.compute_parameterization(sd_start, sd_end, return_data=True)
-    finally:
-        toppra_log.setLevel(level)
-    code = instance.problem_data.return_code
+    if stock:
+        toppra_log = logging.getLogger("toppra")
+        level = toppra_log.level
+        toppra_log.setLevel(logging.ERROR)  # its failures are reported through our status
+        try:
+            with np.errstate(invalid="ignore"):  # a failed forward pass leaves NaN speeds
+                _, sd, _, K = instance.compute_parameterization(sd_start, sd_end,
+                                                                return_data=True)
+        finally:
+            toppra_log.setLevel(level)
+        code = instance.problem_data.return_code
+    else:
+        sd, K, code = reachability_passes(instance.solver_wrapper, sd_start, sd_end)
     status = from_toppra(code)
     if status is Status.OPTIMAL and sd is not None and np.isfinite(sd).all():
         return Profile(np.asarray(sd) ** 2, status, "TOPP-RA (seidel): ok", "toppra-seidel",
@@ -81,6 +92,81 @@ def solve_toppra(cons: PathConstraints, sd_start: float, sd_end: float) -> Profi
         status = Status.NUMERICAL_ERROR
     return Profile(np.full(cons.s.shape, np.nan), status, f"TOPP-RA (seidel): {code.value}",
                     "toppra-seidel", 2 * cons.n_stages, K)
+
+
+def reachability_passes(wrapper, sd_start: float, sd_end: float):
+    r"""The two passes of TOPP-RA (Pham & Pham 2018, doi:10.1109/TRO.2018.2819195, Alg. 1) on
+    toppra's solver wrapper: the same stage LPs, in the same order, with the same arguments and
+    the same rounding guards as toppra's ``ReachabilityAlgorithm.compute_parameterization``
+    (0.17), so the result is bit-identical, without its per-step Python overhead (array
+    allocations, NaN checks on arrays, logging).
+
+    Backward: :math:`K_i = [\min x, \max x]` over stage ``i``'s rows with
+    :math:`x + 2\Delta_i u \in K_{i+1}`, :math:`K_N = [\dot s_{end}^2, \dot s_{end}^2]`.
+    Forward: the greatest :math:`u_i` keeping :math:`x_{i+1} \in K_{i+1}`,
+    :math:`x_{i+1} = \max(x - 10^{-8}, 0.9999 x)` clipped to :math:`K_{i+1}`; a failed stage is
+    retried with :math:`x_i` reduced (at most ``MAX_TRIES`` times).
+
+    Returns
+    -------
+    sd : (N+1,) array or None
+        Path speeds (m/s), NaN after a failed forward pass; None when uncontrollable.
+    K : (N+1, 2) array
+        Controllable sets of :math:`x = \dot s^2`.
+    code : toppra ParameterizationReturnCode
+    """
+    from toppra.algorithm import ParameterizationReturnCode as Code
+    from toppra.constants import MAX_TRIES, SMALL, TINY
+
+    n = wrapper.get_no_stages()
+    deltas = wrapper.get_deltas()
+    solve = wrapper.solve_stagewise_optim
+    nan = np.nan
+    K = np.zeros((n + 1, 2))
+    K[n] = [sd_end**2, sd_end**2]
+    g_upper = np.zeros(wrapper.get_no_vars())
+    g_upper[0], g_upper[1] = 1e-9, -1.0
+    g_lower = -g_upper
+    wrapper.setup_solver()
+    lo, hi = K[n]
+    for i in range(n - 1, -1, -1):
+        hi_i = solve(i, None, g_upper, nan, nan, lo, hi)[1]
+        lo_i = solve(i, None, g_lower, nan, nan, lo, hi)[1]
+        lo, hi = (0.0 if lo_i < 0 else lo_i), hi_i
+        K[i] = lo, hi
+        if lo != lo or hi != hi:  # NaN: toppra stops here, the set uncomputable
+            return None, K, Code.FailUncontrollable
+    wrapper.close_solver()
+    x_start = sd_start**2
+    if x_start + SMALL < K[0, 0] or K[0, 1] + SMALL < x_start:
+        return None, K, Code.FailUncontrollable
+    xs = np.zeros(n + 1)
+    xs[0] = x_start
+    g = np.zeros(wrapper.get_no_vars())
+    g[1] = -1.0
+    tries = 0
+    wrapper.setup_solver()
+    i = 0
+    while i < n:
+        g[0] = -2 * deltas[i]
+        x = xs[i]
+        u = nan if x != x else solve(i, None, g, x, x, K[i + 1, 0], K[i + 1, 1])[0]
+        if u != u:
+            if tries >= MAX_TRIES:
+                xs[i + 1:] = nan
+                break
+            xs[i] = max(xs[i] - TINY, 0.999 * xs[i])
+            tries += 1
+            continue
+        tries = 0
+        x_next = xs[i] + 2 * deltas[i] * u
+        x_next = max(x_next - TINY, 0.9999 * x_next)
+        xs[i + 1] = min(K[i + 1, 1], max(K[i + 1, 0], x_next))
+        i += 1
+    wrapper.close_solver()
+    with np.errstate(invalid="ignore"):
+        sd = np.sqrt(xs)
+    return sd, K, Code.ErrUnknown if np.isnan(sd).any() else Code.Ok
 
 
 def static_infeasibility(cons: PathConstraints) -> tuple[int, str] | None:
