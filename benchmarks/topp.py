@@ -5,7 +5,10 @@ Compares, on the same grid and the same dynamics (:class:`hybrid5.kinematics.dyn
 1. ours: :func:`hybrid5.optim.topp.topp` end to end (grid-wide coefficients, TOPP-RA seidel,
    verification between gridpoints), and the solve with coefficients alone; beside it the same
    call on objects built with ``HYBRID5_COMPILE=0`` (the uncompiled joint path and the CasADi
-   JIT of the dynamics, the code before the compiled cache), whose duration must agree to 1e-9;
+   JIT of the dynamics, the code before the compiled cache) and with toppra's own
+   ``compute_parameterization`` for the passes (``solve_toppra(..., stock=True)``, the code
+   before :func:`hybrid5.optim.topp.solvers.reachability_passes`), whose duration must agree
+   to 1e-9;
 2. toppra the stock way: ``SecondOrderConstraint.joint_torque_constraint`` with an ``inv_dyn``
    callback evaluated per gridpoint (three calls per gridpoint) plus ``JointVelocityConstraint``,
    interpolation scheme, on our exact joint path;
@@ -20,6 +23,7 @@ import argparse
 import json
 import os
 import time
+from functools import partial
 
 import numpy as np
 from timing import best_of
@@ -48,6 +52,7 @@ def main(argv=None) -> dict:
     from hybrid5.optim.limits import MotionLimits
     from hybrid5.optim.paths import JointPath, standard_cycle
     from hybrid5.optim.topp import make_grid, path_constraints, topp
+    from hybrid5.optim.topp import solve as topp_solve
     from hybrid5.optim.topp.solvers import solve_toppra
 
     design = Design.load("wu2017")
@@ -82,7 +87,11 @@ def main(argv=None) -> dict:
         return topp(jp, lim, dynamics=dyn, gridpoints=grid)
 
     def baseline_end_to_end():
-        return topp(jp_base, lim, dynamics=dyn_base, gridpoints=grid)
+        topp_solve.solve_toppra = partial(solve_toppra, stock=True)  # toppra's own passes
+        try:
+            return topp(jp_base, lim, dynamics=dyn_base, gridpoints=grid)
+        finally:
+            topp_solve.solve_toppra = solve_toppra
 
     class StockPath(AbstractGeometricPath):
         dof = 5
@@ -122,26 +131,27 @@ def main(argv=None) -> dict:
         "duration_s": {"ours": d_ours, "ours_end_to_end": res.duration,
                        "toppra_stock": duration(sd_stock), "socp": cvx.solution["duration"]},
         "time_s": {"ours_solve_with_coefficients": t_solve, "ours_end_to_end": t_e2e,
-                   "uncompiled_end_to_end": t_base, "toppra_stock": t_stock, "socp": t_cvx},
+                   "before_end_to_end": t_base, "toppra_stock": t_stock, "socp": t_cvx},
         "median_time_s": {"ours_solve_with_coefficients": m_solve, "ours_end_to_end": m_e2e,
-                          "uncompiled_end_to_end": m_base, "toppra_stock": m_stock,
+                          "before_end_to_end": m_base, "toppra_stock": m_stock,
                           "socp": m_cvx},
-        "cpu_time_s": {"ours_end_to_end": cpu_e2e, "uncompiled_end_to_end": cpu_base},
+        "cpu_time_s": {"ours_end_to_end": cpu_e2e, "before_end_to_end": cpu_base},
         "phases_s": dict(res.stats.times),
-        "speedup_vs_uncompiled": {"wall": t_base / t_e2e, "cpu": cpu_base / cpu_e2e},
-        "duration_difference_vs_uncompiled": abs(res.duration - res_base.duration),
+        "speedup_vs_before": {"wall": t_base / t_e2e, "cpu": cpu_base / cpu_e2e},
+        "duration_difference_vs_before": abs(res.duration - res_base.duration),
         "speedup_vs_stock": {"solve_with_coefficients": t_stock / t_solve,
                              "end_to_end": t_stock / t_e2e},
         "socp_vs_toppra_duration": cvx.solution["duration"] / d_ours - 1.0,
         "verification_max_violation": res.verification.max_violation,
     }
-    print(f"standard cycle, wu2017, {out['gridpoints']} gridpoints (best of {args.repeat})")
+    print(f"standard cycle, wu2017, {out['gridpoints']} gridpoints (best of {args.repeat}; "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
     for k, v in out["time_s"].items():
         print(f"  {k:32s} {1e3 * v:9.1f} ms")
-    print(f"  end to end vs uncompiled: {out['speedup_vs_uncompiled']['wall']:.2f}x wall, "
-          f"{out['speedup_vs_uncompiled']['cpu']:.2f}x CPU ({1e3 * cpu_e2e:.1f} vs "
+    print(f"  end to end vs before: {out['speedup_vs_before']['wall']:.2f}x wall, "
+          f"{out['speedup_vs_before']['cpu']:.2f}x CPU ({1e3 * cpu_e2e:.1f} vs "
           f"{1e3 * cpu_base:.1f} ms CPU); durations differ by "
-          f"{out['duration_difference_vs_uncompiled']:.1e} s (must be <= 1e-9); target <= 30 ms "
+          f"{out['duration_difference_vs_before']:.1e} s (must be <= 1e-9); target <= 30 ms "
           "end to end (the machine is shared: wall times are noisy, CPU times less so)")
     print(json.dumps(out, indent=2))
     return out
