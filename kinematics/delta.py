@@ -123,7 +123,7 @@ def ik_blocks(rows, design, tol, *, elbow_out: bool = True):
     Returns
     -------
     joints : (N, 5) array
-        ``(theta1, theta2, theta3, alpha, beta)`` (rad), not masked.
+        ``(theta1, theta2, theta3, alpha, beta)`` (rad), NaN rows where unreachable.
     met : (N,) bool array
         The row is reachable.
     """
@@ -140,6 +140,8 @@ def ik_blocks(rows, design, tol, *, elbow_out: bool = True):
             ok &= limits.alpha_max - cols[3] >= -tol
             arm_angles_met(p, g.delta_offset, g.L1, g.L2, limits, tol, elbow_out=elbow_out,
                            out=(joints[lo:lo + IK_BLOCK].T[:3], ok))
+            if not ok.all():
+                joints[lo:lo + IK_BLOCK][~ok] = np.nan
     return joints, met
 
 

@@ -316,7 +316,6 @@ class Robot:
         if self._built is None:  # joints and verdict alone; the reasons only for a strict error
             joints, met = delta.ik_blocks(rows, self.design, LIMIT_TOLERANCE, elbow_out=elbow_out)
             if not strict or met.all():
-                joints[~met] = np.nan
                 return joints[0] if single else joints
         verdict, _, thetas = self._pose_reachability(rows, elbow_out)
         joints = np.column_stack([*thetas, *self._wrist(rows[:, 3], rows[:, 4], -1.0)])
