@@ -3,7 +3,8 @@ r"""Minimum-time motion between two tool poses, path free, by direct transcripti
 Rest-to-rest, the fastest joint motion :math:`q(t)`, :math:`t \in [0, T]`, from the tool pose
 ``start`` to the tool pose ``goal`` under the drives' torque and speed limits, with optional
 tool-space constraints: a floor :math:`z \ge z_{min}` for the tool tip, keep-out boxes the tip
-must stay out of, and tool-tip speed and acceleration limits. Unlike :mod:`hybrid5.optim.topp`,
+(and optionally the tool and wrist capsules) must stay out of, tool-tip speed and acceleration
+limits, and optionally the swing and/or roll held at their start values. Unlike :mod:`hybrid5.optim.topp`,
 the path is not given: the optimiser chooses it.
 
 Modules (each imports only those above it in this list)
@@ -28,14 +29,26 @@ Modules (each imports only those above it in this list)
 from __future__ import annotations
 
 from ..verify import Clearance, LimitCheck, Verification
-from .planner import DEFAULT_INTERVALS, MinTimePlanner, mintime
+from .planner import DEFAULT_INTERVALS, WRIST_MODES, MinTimePlanner, mintime
 from .plots import plot_mintime_torques, plot_tool_path
 from .result import MinTimeResult, Tracking, track_in_mujoco
-from .scene import KeepOutBox, standard_obstacle, warm_start_path
+from .scene import (
+    TOOL_RADIUS,
+    WRIST_RADIUS,
+    Bodies,
+    KeepOutBox,
+    body_segments,
+    standard_obstacle,
+    warm_start_path,
+)
 from .verification import verify_trajectory
 
 __all__ = [
     "DEFAULT_INTERVALS",
+    "TOOL_RADIUS",
+    "WRIST_MODES",
+    "WRIST_RADIUS",
+    "Bodies",
     "Box",
     "Clearance",
     "KeepOutBox",
@@ -44,6 +57,7 @@ __all__ = [
     "MinTimeResult",
     "Tracking",
     "TrajectoryVerification",
+    "body_segments",
     "mintime",
     "plot_mintime_torques",
     "plot_tool_path",

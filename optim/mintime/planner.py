@@ -18,6 +18,7 @@ the constraint group that remains violated. Every result is checked between the 
 
 from __future__ import annotations
 
+import contextlib
 import math
 import warnings
 
@@ -41,12 +42,12 @@ from ..status import (
 )
 from ..topp import ToppResult, topp
 from .result import MinTimeResult
-from .scene import as_boxes, warm_start_path
+from .scene import Bodies, as_boxes, body_segments, warm_start_path
 from .transcription import NlpFunctions, Structure, Transcription, box_multipliers, nlp_terms
 from .verification import verify_trajectory
 
-__all__ = ["DEFAULT_INTERVALS", "MIN_CONTINUATION", "WARM_START_GRIDPOINTS", "MinTimePlanner",
-           "mintime"]
+__all__ = ["DEFAULT_INTERVALS", "MIN_CONTINUATION", "WARM_START_GRIDPOINTS", "WRIST_MODES",
+           "MinTimePlanner", "mintime"]
 
 #: Default number of mesh intervals.
 DEFAULT_INTERVALS = 100
@@ -54,6 +55,10 @@ DEFAULT_INTERVALS = 100
 MIN_CONTINUATION = 10
 #: Gridpoints of the TOPP warm start.
 WARM_START_GRIDPOINTS = 300
+#: The wrist modes of :meth:`MinTimePlanner.solve` and the joints (swing 3, roll 4) each holds.
+WRIST_MODES = {"free": (), "hold-swing": (3,), "hold-roll": (4,), "hold-both": (3, 4)}
+#: Largest start-goal difference (rad) of a held wrist angle.
+HOLD_TOL = 1e-9
 
 
 class MinTimePlanner:
@@ -125,7 +130,8 @@ class MinTimePlanner:
 
     # --- validation ---------------------------------------------------------------------------
 
-    def _check_inputs(self, start, goal, limits, floor, boxes, clearance, n_intervals):
+    def _check_inputs(self, start, goal, limits, floor, boxes, clearance, n_intervals,
+                      wrist="free", bodies=None):
         poses = {}
         for what, value in (("start", start), ("goal", goal)):
             rows, single = as_rows(value, 5, what, POSE_NAMES)
@@ -167,6 +173,33 @@ class MinTimePlanner:
                         f"{what}: tool tip ({pose[0]:.6g}, {pose[1]:.6g}, {pose[2]:.6g}) m is "
                         f"inside keep-out {box.name} [{box.lo.tolist()}, {box.hi.tolist()}] "
                         f"(depth {depth:.6g} m, clearance {c:.6g} m)")
+        if wrist not in WRIST_MODES:
+            raise InvalidInputError(f"wrist = {wrist!r}: expected one of {list(WRIST_MODES)}")
+        for j in WRIST_MODES[wrist]:
+            diff = joints["goal"][j] - joints["start"][j]
+            if abs(diff) > HOLD_TOL:
+                raise InvalidInputError(
+                    f"wrist = {wrist!r}: {JOINT_NAMES[j]} is held, but start and goal differ by "
+                    f"{diff:.6g} rad ({joints['start'][j]:.6g} -> {joints['goal'][j]:.6g} rad)")
+        if bodies is not None:
+            if not isinstance(bodies, Bodies):
+                raise InvalidInputError(f"bodies: expected None or a Bodies, got "
+                                        f"{type(bodies).__name__}")
+            if bodies.tool_radius >= self.robot.design.geometry.tool_length:
+                raise InvalidInputError(
+                    f"bodies: tool_radius = {bodies.tool_radius!r} m must be below the tool "
+                    f"length L4 + L5 = {self.robot.design.geometry.tool_length!r} m")
+            for what, pose in poses.items():
+                segs = body_segments(pose[:, None], self.robot.design.geometry,
+                                     bodies.tool_radius)
+                for (a, b_), name, r in zip(segs, ("tool", "wrist"), bodies.radii, strict=True):
+                    for box in boxes:
+                        depth = float(box.capsule_depth(np.array(a).T, np.array(b_).T, r)[0])
+                        if depth > -c:
+                            raise InvalidInputError(
+                                f"{what}: the {name} body (capsule radius {r:.6g} m) is inside "
+                                f"keep-out {box.name} [{box.lo.tolist()}, {box.hi.tolist()}] "
+                                f"(depth {depth:.6g} m, clearance {c:.6g} m)")
         for what, q in joints.items():
             held = self.dynamics.gravity_torques(q)
             ratio = np.abs(held) / limits.joint_torque
@@ -183,7 +216,8 @@ class MinTimePlanner:
 
     def solve(self, start, goal, *, limits: MotionLimits | None = None, floor: float | None = None,
               keep_out=(), clearance: float = 0.0, n_intervals: int = DEFAULT_INTERVALS,
-              warm_start=None, verify: bool = True) -> MinTimeResult:
+              warm_start=None, verify: bool = True, wrist: str = "free",
+              bodies: Bodies | None = None, progress=None) -> MinTimeResult:
         r"""Rest-to-rest minimum-time motion from ``start`` to ``goal``.
 
         Parameters
@@ -207,6 +241,18 @@ class MinTimePlanner:
             :class:`MinTimeResult` (e.g. on a coarser mesh) is resampled onto the new mesh.
         verify : bool
             Check the result between the nodes (:func:`verify_trajectory`, default True).
+        wrist : {"free", "hold-swing", "hold-roll", "hold-both"}
+            Default ``"free"``: the swing :math:`\alpha` and roll :math:`\beta` move as the
+            optimiser likes between their start and goal values (not along the straight
+            interpolation). A held angle is fixed at its start value along the whole motion
+            (its rate and acceleration zero); start and goal must then agree to ``HOLD_TOL``.
+        bodies : Bodies, optional
+            Also keep the tool and wrist capsules (:func:`~hybrid5.optim.mintime.body_segments`)
+            out of every box by ``clearance``, in the NLP and in the check between nodes;
+            default None: the tool tip only.
+        progress : callable, optional
+            ``progress(message)`` returns a context manager around each phase (building the
+            NLP, warm start, solving, checking), e.g. the CLI's ``working``; default none.
 
         Returns
         -------
@@ -217,8 +263,9 @@ class MinTimePlanner:
         Raises
         ------
         InvalidInputError
-            Non-finite or malformed input, start or goal below the floor or inside a box (all
-            checked before any solve).
+            Non-finite or malformed input, start or goal below the floor or inside a box (tip or,
+            with ``bodies``, a capsule), a held wrist angle that differs between start and goal
+            (all checked before any solve).
         UnreachablePoseError
             Start or goal outside the workspace (arm and condition named).
         InfeasibleError
@@ -230,21 +277,26 @@ class MinTimePlanner:
         limits = MotionLimits.from_design(self.robot.design) if limits is None else limits
         boxes = as_boxes(keep_out)
         poses, joints, N, clr, z_min = self._check_inputs(start, goal, limits, floor, boxes,
-                                                          clearance, n_intervals)
+                                                          clearance, n_intervals, wrist, bodies)
         terms = nlp_terms(limits)
-        key = Structure(N, len(boxes), z_min is not None, Structure.kinds(terms))
+        key = Structure(N, len(boxes), z_min is not None, Structure.kinds(terms),
+                        bodies is not None and bool(boxes))
         stats = SolveStats(solver="ipopt")
-        with stats.timer("build"):
+        phase = progress or (lambda message: contextlib.nullcontext())
+        with stats.timer("build"), phase(f"mintime: building the NLP ({N} intervals, "
+                                         f"{len(boxes)} box(es){', bodies' * key.bodies})"):
             tr = self.transcription(key, terms)
-        with stats.timer("warm start"):
+        with stats.timer("warm start"), phase("mintime: warm start (TOPP along a path)"):
             warm = self._warm_start(poses, joints, limits, boxes, clr, warm_start, stats)
         T0 = warm["T"]
         acc_scale = self.tau_scale / np.diag(self.dynamics.mass_matrix(joints["start"]))
         p = np.concatenate([[T0], acc_scale, *[np.concatenate([b.lo, b.hi]) for b in boxes],
-                            tr.limit_parameters(limits)])
-        lbx, ubx, lbg, ubg = self._bounds(tr, joints, limits, acc_scale, z_min, len(boxes), clr)
+                            tr.limit_parameters(limits),
+                            [bodies.tool_radius] if key.bodies else []])
+        lbx, ubx, lbg, ubg = self._bounds(tr, joints, limits, acc_scale, z_min, clr, wrist, bodies)
         x0 = self._initial_guess(tr, warm, acc_scale, boxes)
-        x, status, message = self._attempt(tr, x0, p, lbx, ubx, lbg, ubg, stats)
+        with phase(f"mintime: solving with IPOPT ({N} intervals)"):
+            x, status, message = self._attempt(tr, x0, p, lbx, ubx, lbg, ubg, stats)
         if status in _RETRY and N >= 2 * MIN_CONTINUATION and not isinstance(warm_start,
                                                                                MinTimeResult):
             stats.notes.append(f"{message}; retried from the solution on {N // 2} intervals")
@@ -253,7 +305,8 @@ class MinTimePlanner:
                     warnings.simplefilter("ignore", InaccurateSolutionWarning)
                     coarse = self.solve(start, goal, limits=limits, floor=floor, keep_out=boxes,
                                         clearance=clearance, n_intervals=N // 2,
-                                        warm_start=warm_start, verify=False)
+                                        warm_start=warm_start, verify=False, wrist=wrist,
+                                        bodies=bodies, progress=progress)
             except SolverError as err:
                 stats.notes.append(f"coarse solve failed: {err}")
             else:
@@ -263,13 +316,15 @@ class MinTimePlanner:
                         "topp": warm["topp"], "duration": warm["duration"]}
                 T0 = p[0] = warm["T"]
                 x0 = self._initial_guess(tr, warm, acc_scale, boxes)
-                x, status, message = self._attempt(tr, x0, p, lbx, ubx, lbg, ubg, stats)
+                with phase(f"mintime: solving with IPOPT ({N} intervals, from the coarse one)"):
+                    x, status, message = self._attempt(tr, x0, p, lbx, ubx, lbg, ubg, stats)
         if not status.is_success:
             self._raise_failure(tr, x, p, lbg, ubg, status, message)
         result = self._assemble(tr, x, T0, acc_scale, status, message, stats, poses, limits,
                                 z_min, boxes, clr, warm)
+        result.wrist, result.bodies = wrist, bodies
         if verify:
-            with stats.timer("verification"):
+            with stats.timer("verification"), phase("mintime: checking between the nodes"):
                 result.verification = verify_trajectory(result)
             if not result.verification.passed:
                 worst = result.verification
@@ -294,10 +349,11 @@ class MinTimePlanner:
         message = f"IPOPT: {native.get('return_status')} after {iterations} iterations"
         return np.asarray(sol["x"]).ravel(), status, message
 
-    def _bounds(self, tr, joints, limits, acc_scale, z_min, n_boxes, clearance):
+    def _bounds(self, tr, joints, limits, acc_scale, z_min, clearance, wrist, bodies):
         """Bounds ``(lbx, ubx, lbg, ubg)`` of the variables and constraints of ``tr``: duration,
         drive ranges, start and goal poses, the limits (:meth:`Transcription.limit_bounds`), rest
-        at both ends, non-negative box multipliers, floor height, box clearance."""
+        at both ends, held wrist angles (value, rate and acceleration fixed), non-negative box
+        multipliers, floor height, box clearance (:meth:`Transcription.keep_out_bounds`)."""
         N = tr.key.n_intervals
         lim = self.robot.design.limits
         lbx, ubx = np.full(tr.nx, -np.inf), np.full(tr.nx, np.inf)
@@ -314,13 +370,14 @@ class MinTimePlanner:
         for node in (0, N):  # at rest, after the speed limits
             lbx[sw.start + 5 * node:sw.start + 5 * node + 5] = 0.0
             ubx[sw.start + 5 * node:sw.start + 5 * node + 5] = 0.0
+        for j in WRIST_MODES[wrist]:
+            for name, value in (("Q", joints["start"][j]), ("W", 0.0), ("U", 0.0)):
+                rows = np.arange(tr.slices[name].start + j, tr.slices[name].stop, 5)
+                lbx[rows] = ubx[rows] = value
         lbx[tr.slices["L"]] = 0.0
         if z_min is not None:
             lbg[tr.groups["floor"]] = z_min
-        for b in range(n_boxes):
-            rows = tr.groups[f"keep-out box {b}"]
-            lbg[rows.start + 1:rows.stop:3] = clearance
-            lbg[rows.start + 2:rows.stop:3] = clearance
+        tr.keep_out_bounds(lbg, clearance, bodies)
         return lbx, ubx, lbg, ubg
 
     def _warm_start(self, poses, joints, limits, boxes, clearance, warm_start, stats) -> dict:
@@ -356,9 +413,13 @@ class MinTimePlanner:
         x0[tr.slices["U"]] = (qdd / acc_scale).ravel()
         if boxes:
             tm = np.concatenate([t[:-1, None], t[:-1, None] + 0.5 * h], axis=1).ravel()
-            tip = self.robot.fk(warm["state"](np.append(tm, T))[0])[:, :3]
-            chord = 0.5 * (tip[:-1] + tip[1:])
-            lam = np.concatenate([box_multipliers(b, chord) for b in boxes], axis=1)
+            pose = self.robot.fk(warm["state"](np.append(tm, T))[0])
+            centres = [pose[:, :3]]
+            if tr.n_sets > 1:  # a capsule's multipliers start from its axis midpoint
+                segs = body_segments(pose.T, self.robot.design.geometry, 0.0)
+                centres += [0.5 * (np.array(a).T + np.array(b).T) for a, b in segs]
+            lam = np.concatenate([box_multipliers(b, 0.5 * (c[:-1] + c[1:]))
+                                  for c in centres for b in boxes], axis=1)
             x0[tr.slices["L"]] = lam.T.ravel()
         return x0
 

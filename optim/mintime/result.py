@@ -25,7 +25,7 @@ from ..limits import MotionLimits
 from ..status import SolveResult
 from ..topp import ToppResult, TrajectorySamples, sample_times
 from ..verify import Verification, finite_or_none
-from .scene import KeepOutBox
+from .scene import Bodies, KeepOutBox
 
 __all__ = ["FD_STEP", "MinTimeResult", "Tracking", "polynomial_state", "tip_motion",
            "track_in_mujoco"]
@@ -112,6 +112,11 @@ class MinTimeResult(SolveResult):
     verification : Verification or None
     tracking : Tracking or None
         Filled by :func:`track_in_mujoco`.
+    wrist : str
+        The wrist mode of the solve (``"free"``, ``"hold-swing"``, ``"hold-roll"``,
+        ``"hold-both"``).
+    bodies : Bodies or None
+        The capsules kept out of the boxes besides the tip (None: the tip only).
     """
 
     duration: float = math.nan
@@ -131,6 +136,8 @@ class MinTimeResult(SolveResult):
     tracking: Tracking | None = None
     robot: Robot | None = None
     dynamics: Dynamics | None = None
+    wrist: str = "free"
+    bodies: Bodies | None = None
 
     @property
     def n_intervals(self) -> int:
@@ -173,6 +180,23 @@ class MinTimeResult(SolveResult):
             sdd = np.where(speed > 1e-12, np.einsum("ij,ij->i", vel, acc) / speed, 0.0)
         return TrajectorySamples(tt, s, speed, sdd, q, qd, qdd, tau, speed)
 
+    def wrist_motion(self) -> dict:
+        r"""How the swing (``alpha``) and roll (``beta``) joints moved, each
+        ``{"held", "range_rad", "max_deviation_rad"}``: the range :math:`\max q - \min q` and
+        the largest deviation from the straight interpolation
+        :math:`q_0 + (q_N - q_0)\,t/T`, over the nodes and interval midpoints (exact
+        polynomial)."""
+        h = 0.5 * np.diff(self.t)
+        times = np.sort(np.concatenate([self.t, self.t[:-1] + h]))
+        q = self.state(times)[0]
+        out = {}
+        for j, name in ((3, "alpha"), (4, "beta")):
+            line = self.q[0, j] + (self.q[-1, j] - self.q[0, j]) * times / self.duration
+            out[name] = {"held": self.wrist in ("hold-both", f"hold-{'swing' if j == 3 else 'roll'}"),
+                         "range_rad": float(np.ptp(q[:, j])),
+                         "max_deviation_rad": float(np.abs(q[:, j] - line).max())}
+        return out
+
     def tip(self, t) -> np.ndarray:
         """Tool tip (m) at times ``t`` (n,), shape (n, 3)."""
         return self.robot.fk(self.state(t)[0])[:, :3]
@@ -186,6 +210,8 @@ class MinTimeResult(SolveResult):
             "goal": dict(zip(POSE_NAMES, self.goal.tolist(), strict=True)),
             "floor_m": self.floor, "keep_out": [b.as_dict() for b in self.boxes],
             "clearance_m": self.clearance,
+            "bodies": None if self.bodies is None else self.bodies.as_dict(),
+            "wrist": {"mode": self.wrist, **self.wrist_motion()},
             "warm_start_duration_s": finite_or_none(self.warm_duration),
             "gain_over_warm_start": finite_or_none(self.gain),
             "verification": None if self.verification is None else self.verification.as_dict(),

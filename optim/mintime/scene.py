@@ -1,5 +1,20 @@
-r"""The scene of a minimum-time motion: keep-out boxes for the tool tip, the standard obstacle and
-the warm-start path through the gate over them.
+r"""The scene of a minimum-time motion: keep-out boxes, the tool and wrist bodies (capsules), the
+standard obstacle and the warm-start path through the gate over them.
+
+Bodies (capsules from the design's geometry)
+--------------------------------------------
+With the tip :math:`P`, the tool axis :math:`a(\alpha) = (-\sin\alpha, 0, -\cos\alpha)`, the
+swing centre :math:`G = P - (L_4 + L_5)\,a` and the platform centre :math:`O_3 = G + L_3 e_z`
+(:mod:`hybrid5.kinematics.wrist`, the conventions' wrist), the **tool** is the capsule of
+radius :math:`r_t` around the segment from :math:`P - r_t a` to :math:`G` (its end cap reaches
+the tip exactly, so a tip on a box top is not a collision) and the **wrist** the capsule of
+radius :math:`r_w` around :math:`G O_3`. A capsule (segment :math:`[a, b]`, radius :math:`r`)
+clears a box by :math:`c` when the segment is at distance :math:`\ge r + c` from it. The exact
+check (:meth:`KeepOutBox.capsule_depth`) minimises the box's signed distance
+:math:`\phi(p) = \|\max(|p - m| - e, 0)\| + \min(\max_i(|p_i - m_i| - e_i), 0)` (centre
+:math:`m`, half sizes :math:`e`; Quilez, "distance functions", the standard box SDF) along the
+segment: :math:`\phi` is convex, so its restriction to the segment is a convex function of
+the segment parameter and a golden-section search finds its minimum.
 
 How a box is kept out of the motion (separating planes with dual multipliers) is part of the
 transcription (:mod:`hybrid5.optim.mintime.transcription`); here are the boxes themselves, their
@@ -14,14 +29,82 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hybrid5.kinematics import wrist
 from hybrid5.kinematics.errors import InvalidInputError
 
 from ..paths import CYCLE_BLEND, CYCLE_CENTRE, CYCLE_HALF_WIDTH, CYCLE_RISE, line, waypoint_path
 
-__all__ = ["OBSTACLE_HALF_DEPTH", "KeepOutBox", "as_boxes", "standard_obstacle", "warm_start_path"]
+__all__ = ["BODY_NAMES", "GOLDEN_ITERATIONS", "OBSTACLE_HALF_DEPTH", "TOOL_RADIUS",
+           "WRIST_RADIUS", "Bodies", "KeepOutBox", "as_boxes", "body_segments",
+           "standard_obstacle", "warm_start_path"]
 
 #: The standard obstacle: 25 mm high, from the floor of the cycle, spanning this y range (m).
 OBSTACLE_HALF_DEPTH = 0.1
+#: Default capsule radii (m) of the tool and the wrist: ASSUMPTIONS (a design file gives no
+#: body shapes): a 20 mm tool and a 60 mm wrist housing.
+TOOL_RADIUS = 0.010
+WRIST_RADIUS = 0.030
+#: The bodies in the order of :func:`body_segments`.
+BODY_NAMES = ("tool", "wrist")
+#: Golden-section steps of :meth:`KeepOutBox.capsule_depth`: the bracket shrinks by 0.618 per
+#: step, to 1e-13 of the segment after 64.
+GOLDEN_ITERATIONS = 64
+
+
+@dataclass(frozen=True)
+class Bodies:
+    """Capsule radii (m) of the tool and the wrist (:func:`body_segments`).
+
+    Raises
+    ------
+    InvalidInputError
+        A radius not finite, negative, or (tool) not below the tool length.
+    """
+
+    tool_radius: float = TOOL_RADIUS
+    wrist_radius: float = WRIST_RADIUS
+
+    def __post_init__(self):
+        for name in ("tool_radius", "wrist_radius"):
+            v = float(getattr(self, name))
+            if not (math.isfinite(v) and 0.0 <= v <= 1.0):
+                raise InvalidInputError(f"bodies: {name} = {getattr(self, name)!r} m must be "
+                                        "finite, >= 0 and <= 1 m")
+            object.__setattr__(self, name, v)
+
+    @property
+    def radii(self) -> tuple[float, float]:
+        """``(tool_radius, wrist_radius)`` in the order of :data:`BODY_NAMES`."""
+        return (self.tool_radius, self.wrist_radius)
+
+    def as_dict(self) -> dict:
+        return {"tool_radius_m": self.tool_radius, "wrist_radius_m": self.wrist_radius}
+
+
+def body_segments(pose, geometry, tool_radius: float):
+    r"""Axis segments of the tool and wrist capsules at tool poses (numpy or CasADi).
+
+    Parameters
+    ----------
+    pose : sequence
+        ``(x, y, z, alpha, ...)`` components (m, rad): arrays (n,) or CasADi scalars.
+    geometry : Geometry
+        The design's ``L3``, ``L4 + L5``.
+    tool_radius : float or CasADi scalar
+        :math:`r_t` (m): the tool segment starts :math:`r_t` behind the tip.
+
+    Returns
+    -------
+    tuple
+        ``((P - r_t a, G), (G, O3))``, each end a 3-tuple of components.
+    """
+    x, y, z, alpha = pose[0], pose[1], pose[2], pose[3]
+    a = wrist.tool_axis(alpha)
+    tip = (x, y, z)
+    near = tuple(tip[i] - tool_radius * a[i] for i in range(3))
+    g = tuple(tip[i] - geometry.tool_length * a[i] for i in range(3))
+    o3 = (g[0], g[1], g[2] + geometry.L3)
+    return ((near, g), (g, o3))
 
 
 @dataclass(frozen=True)
@@ -73,6 +156,31 @@ class KeepOutBox:
         """
         p = np.atleast_2d(np.asarray(points, dtype=float))
         return np.minimum(p - self.lo, self.hi - p).min(axis=1)
+
+    def signed_distance(self, points) -> np.ndarray:
+        r"""Exact signed distance (m) of points (n, 3) to the box, negative inside:
+        :math:`\|\max(d, 0)\| + \min(\max_i d_i, 0)`, :math:`d = |p - m| - e`."""
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        d = np.abs(p - 0.5 * (self.lo + self.hi)) - 0.5 * (self.hi - self.lo)
+        return np.linalg.norm(np.maximum(d, 0.0), axis=1) + np.minimum(d.max(axis=1), 0.0)
+
+    def capsule_depth(self, a, b, radius: float) -> np.ndarray:
+        r"""Penetration depth (m) of capsules (segments ``a``-``b``, each (n, 3), radius ``radius``)
+        into the box, :math:`r - \min_{s \in [0, 1]} \phi(a + s(b - a))`: positive when they
+        overlap, minus the clearance when apart; exact to :data:`GOLDEN_ITERATIONS` golden-section
+        steps (:math:`\phi` convex along the segment)."""
+        a = np.atleast_2d(np.asarray(a, dtype=float))
+        d = np.atleast_2d(np.asarray(b, dtype=float)) - a
+        lo, hi = np.zeros(a.shape[0]), np.ones(a.shape[0])
+        ratio = 0.5 * (math.sqrt(5.0) - 1.0)
+        for _ in range(GOLDEN_ITERATIONS):
+            s1, s2 = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+            left = (self.signed_distance(a + s1[:, None] * d)
+                    <= self.signed_distance(a + s2[:, None] * d))
+            hi, lo = np.where(left, s2, hi), np.where(left, lo, s1)
+        s = np.concatenate([np.zeros_like(lo), 0.5 * (lo + hi), np.ones_like(lo)])
+        phi = self.signed_distance(np.tile(a, (3, 1)) + s[:, None] * np.tile(d, (3, 1)))
+        return radius - phi.reshape(3, -1).min(axis=0)
 
     def as_dict(self) -> dict:
         return {"name": self.name, "lo": self.lo.tolist(), "hi": self.hi.tolist()}

@@ -54,6 +54,13 @@ corner between two points; only the bow of the path off its chords (second order
 The floor is imposed at the same points. :func:`box_multipliers` gives the multipliers of the
 initial guess.
 
+Bodies: the same separation keeps a capsule out (:mod:`hybrid5.optim.mintime.scene`). Its axis
+segment is a convex set whose points are linear in its two ends, so one multiplier vector per
+chord, imposed at the two ends of the axis at both ends of the chord (four points), keeps the
+whole swept quadrilateral at :math:`\ge d_{min} = c + r` from the box, the capsule at
+:math:`\ge c`. No new derivative by hand: the ends come from the symbolic forward kinematics
+(:attr:`NlpFunctions.body_function`) and CasADi differentiates them.
+
 Solver
 ------
 The NLP is built once per problem structure (:class:`Structure`: number of intervals, number of
@@ -78,7 +85,7 @@ from hybrid5.kinematics.errors import InvalidInputError
 from hybrid5.kinematics.robot import Robot
 
 from ..limits import MotionLimits, MotionState
-from .scene import KeepOutBox
+from .scene import BODY_NAMES, Bodies, KeepOutBox, body_segments
 
 __all__ = ["IPOPT_ACCEPTABLE_ITER", "IPOPT_ACCEPTABLE_TOL", "IPOPT_CONSTR_TOL", "IPOPT_HISTORY",
            "IPOPT_MAX_ITER", "IPOPT_TOL", "NlpFunctions", "Structure", "Transcription",
@@ -108,6 +115,7 @@ class Structure:
     n_boxes: int
     floor: bool
     limit_kinds: tuple = ()
+    bodies: bool = False
 
     @staticmethod
     def kinds(terms) -> tuple:
@@ -158,6 +166,17 @@ class NlpFunctions:
         return ca.Function("mintime_tip", [q], [self.robot.symbolic.fk(q)[:3]])
 
     @cached_property
+    def body_function(self) -> ca.Function:
+        """``(q, r_t) -> S`` (3, 4): the ends of the tool and wrist capsule axes,
+        ``(P - r_t a, G, G, O3)`` (:func:`~hybrid5.optim.mintime.scene.body_segments`)."""
+        q, r_t = ca.SX.sym("q", 5), ca.SX.sym("r_t")
+        pose = self.robot.symbolic.fk(q)
+        ends = [ca.vertcat(*e) for seg in body_segments([pose[i] for i in range(4)],
+                                                         self.robot.design.geometry, r_t)
+                for e in seg]
+        return ca.Function("mintime_bodies", [q, r_t], [ca.horzcat(*ends)])
+
+    @cached_property
     def margin_function(self) -> ca.Function:
         """``q -> m`` reachability margins (>= 0 when met) of the pose ``fk(q)``."""
         q = ca.SX.sym("q", 5)
@@ -187,10 +206,11 @@ class Transcription:
     """One NLP (CasADi ``nlpsol`` with IPOPT) for a :class:`Structure`, built once.
 
     Variables ``x = (T/T0, Q, W, U, L)``: ``Q`` (5, N+1) joints, ``W`` (5, N+1) rates over
-    ``qd_scale``, ``U`` (5, N) accelerations over ``acc_scale``, ``L`` (6, n_boxes 2N) box
-    multipliers (one per chord between the 2N+1 tip points). Parameters
-    ``p = (T0, acc_scale, box corners)``. Constraint groups in order: dynamics, joint torque,
-    workspace, floor, boxes, tool speed, tool acceleration.
+    ``qd_scale``, ``U`` (5, N) accelerations over ``acc_scale``, ``L`` (6, n_sets n_boxes 2N)
+    box multipliers (one per chord between the 2N+1 points of each point set: the tip, and with
+    ``key.bodies`` the tool and the wrist capsule axes, set-major). Parameters
+    ``p = (T0, acc_scale, box corners, inverse limit bounds[, r_t])``. Constraint groups in
+    order: dynamics, the limits, workspace, floor, boxes (tip, then with bodies tool and wrist).
 
     Parameters
     ----------
@@ -211,14 +231,14 @@ class Transcription:
         N, nb = key.n_intervals, key.n_boxes
         self.n_points = 2 * N + 1
         self.sizes = {"T": 1, "Q": 5 * (N + 1), "W": 5 * (N + 1), "U": 5 * N,
-                      "L": 6 * nb * (self.n_points - 1)}
+                      "L": 6 * nb * (self.n_points - 1) * (1 + 2 * key.bodies)}
         offsets = np.cumsum([0, *self.sizes.values()])
         self.slices = {name: slice(int(offsets[i]), int(offsets[i + 1]))
                        for i, name in enumerate(self.sizes)}
         nx = int(offsets[-1])
         x = ca.MX.sym("x", nx)
         self.n_inverse = sum(1 if t.norm else len(t.labels) for t in self.terms)
-        p = ca.MX.sym("p", 6 + 6 * nb + self.n_inverse)
+        p = ca.MX.sym("p", 6 + 6 * nb + self.n_inverse + int(key.bodies))
         t0, acc_scale = p[0], p[1:6]
         T = x[0] * t0
         h = T / N
@@ -231,7 +251,7 @@ class Transcription:
         defects = ca.vertcat(ca.vec(q1 - q0 - h * qd0 - 0.5 * h**2 * qdd),
                              ca.vec((qd1 - qd0 - h * qdd) / ca.repmat(ca.DM(qd_scale), 1, N)))
         limit_groups = self._limit_groups(functions, Q, qd, qdd, (q0, qd0, q1, qd1),
-                                          p[6 + 6 * nb:])
+                                          p[6 + 6 * nb:6 + 6 * nb + self.n_inverse])
         groups: list[Group] = [("dynamics", defects, np.zeros(10 * N), np.zeros(10 * N)),
                                *limit_groups]
         margins = functions.margin_function.map(N - 1)(Q[:, 1:-1])
@@ -246,21 +266,33 @@ class Transcription:
             groups.append(("floor", ca.vec(tip[2, :]), np.full(self.n_points, -np.inf),
                            np.full(self.n_points, np.inf)))
         n_seg = self.n_points - 1
-        lam = ca.reshape(x[self.slices["L"]], 6, nb * n_seg)
+        # the point sets kept out: the tip, and with bodies the two ends of each capsule axis
+        sets = [("", [tip])]
+        if key.bodies:
+            ends = functions.body_function.map(self.n_points)(q_pts, p[-1])
+            sets += [(f" ({name})", [ends[:, 2 * j::4], ends[:, 2 * j + 1::4]])
+                     for j, name in enumerate(BODY_NAMES)]
+        lam = ca.reshape(x[self.slices["L"]], 6, len(sets) * nb * n_seg)
         for b in range(nb):
             lo, hi = p[6 + 6 * b:9 + 6 * b], p[9 + 6 * b:12 + 6 * b]
-            lb = lam[:, b * n_seg:(b + 1) * n_seg]
-            lam_hi, lam_lo = lb[:3, :], lb[3:, :]
-            normal = lam_hi - lam_lo
+            for j, (suffix, points) in enumerate(sets):
+                col = (j * nb + b) * n_seg
+                lb = lam[:, col:col + n_seg]
+                lam_hi, lam_lo = lb[:3, :], lb[3:, :]
 
-            def dist(points, lam_hi=lam_hi, lam_lo=lam_lo, lo=lo, hi=hi):
-                return (ca.sum1(lam_hi * (points - ca.repmat(hi, 1, n_seg)))
-                        + ca.sum1(lam_lo * (ca.repmat(lo, 1, n_seg) - points)))
+                def dist(pts, lam_hi=lam_hi, lam_lo=lam_lo, lo=lo, hi=hi):
+                    return (ca.sum1(lam_hi * (pts - ca.repmat(hi, 1, n_seg)))
+                            + ca.sum1(lam_lo * (ca.repmat(lo, 1, n_seg) - pts)))
 
-            rows = ca.vertcat(ca.sum1(normal**2), dist(tip[:, :-1]), dist(tip[:, 1:]))
-            groups.append((f"keep-out box {b}", ca.vec(rows),
-                           np.tile([1.0, -np.inf, -np.inf], n_seg),
-                           np.tile([1.0, np.inf, np.inf], n_seg)))
+                # one plane per chord, imposed at both ends of the chord of every point set
+                rows = ca.vertcat(ca.sum1((lam_hi - lam_lo)**2),
+                                  *(dist(pt[:, k]) for pt in points
+                                    for k in (slice(0, -1), slice(1, None))))
+                n_d = 2 * len(points)
+                groups.append((f"keep-out box {b}{suffix}", ca.vec(rows),
+                               np.tile([1.0] + [-np.inf] * n_d, n_seg),
+                               np.tile([1.0] + [np.inf] * n_d, n_seg)))
+        self.n_sets = len(sets)
         self.group_names = [g[0] for g in groups]
         sizes = [int(g[1].shape[0]) for g in groups]
         g_off = np.cumsum([0, *sizes])
@@ -335,6 +367,19 @@ class Transcription:
                 groups.append((term.quantity, ca.vec(rows), np.full(size * n_pts, -1.0),
                                np.full(size * n_pts, 1.0)))
         return groups
+
+    def keep_out_bounds(self, lbg: np.ndarray, clearance: float, bodies: Bodies | None) -> None:
+        """Write the clearances into the lower bounds ``lbg`` of the keep-out rows, in place: the
+        tip's ``clearance``, a capsule's ``clearance`` plus its radius."""
+        radii = {"": 0.0}
+        if self.key.bodies:
+            radii.update({f" ({n})": r for n, r in zip(BODY_NAMES, bodies.radii, strict=True)})
+        for b in range(self.key.n_boxes):
+            for suffix, radius in radii.items():
+                rows = self.groups[f"keep-out box {b}{suffix}"]
+                stride = 3 if suffix == "" else 5
+                mask = np.arange(rows.stop - rows.start) % stride != 0
+                lbg[rows][mask] = clearance + radius
 
     def limit_parameters(self, limits: MotionLimits) -> np.ndarray:
         """The inverse bounds of the limits' NLP rows, in the order of :attr:`terms`."""

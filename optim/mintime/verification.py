@@ -13,9 +13,12 @@ The record is the project's one :class:`~hybrid5.optim.verify.Verification`.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..limits import MotionState
 from ..verify import VERIFY_DENSITY, VERIFY_TOL, Verification, check_motion, sample_grid
 from .result import MinTimeResult, polynomial_state, tip_motion
+from .scene import BODY_NAMES, body_segments
 
 __all__ = ["CLEARANCE_TOL", "verify_trajectory"]
 
@@ -31,7 +34,8 @@ def verify_trajectory(result: MinTimeResult, *, density: int = VERIFY_DENSITY,
     Each interval is sampled at ``density`` points, both ends included (the right end with that
     interval's acceleration), on the exact polynomial :math:`q_k + \tau\dot q_k +
     \tfrac12\tau^2\ddot q_k`; every limit is checked by :func:`hybrid5.optim.verify.check_motion`,
-    the floor and the boxes by the forward kinematics (:meth:`KeepOutBox.depth`).
+    the floor and the boxes by the forward kinematics (:meth:`KeepOutBox.depth`), and with
+    bodies the tool and wrist capsules exactly (:meth:`KeepOutBox.capsule_depth`).
 
     Returns
     -------
@@ -44,10 +48,17 @@ def verify_trajectory(result: MinTimeResult, *, density: int = VERIFY_DENSITY,
     vel, acc = tip_motion(result.robot, q, qd, qdd)
     state = MotionState(q, qd, qdd, tip_velocity=vel, tip_acceleration=acc,
                         dynamics=result.dynamics)
-    tip = result.robot.fk(q)[:, :3]
+    pose = result.robot.fk(q)
+    tip = pose[:, :3]
     depths = []
     if result.floor is not None:
         depths.append(("floor", result.floor - tip[:, 2]))
     depths += [(f"keep-out {b.name}", b.depth(tip)) for b in result.boxes]
+    if result.bodies is not None and result.boxes:
+        segs = body_segments(pose.T, result.robot.design.geometry, result.bodies.tool_radius)
+        depths += [(f"keep-out {b.name} ({name})",
+                    b.capsule_depth(np.array(a).T, np.array(e).T, r))
+                   for (a, e), name, r in zip(segs, BODY_NAMES, result.bodies.radii, strict=True)
+                   for b in result.boxes]
     return check_motion(result.limits, state, t=t, interval=k, tol=tol, depths=depths,
                         clearance_tol=clearance_tol)

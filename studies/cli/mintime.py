@@ -20,6 +20,10 @@ from hybrid5.kinematics.dynamics import Dynamics
 from hybrid5.optim.limits import MotionLimits
 from hybrid5.optim.mintime import (
     DEFAULT_INTERVALS,
+    TOOL_RADIUS,
+    WRIST_MODES,
+    WRIST_RADIUS,
+    Bodies,
     Box,
     MinTimePlanner,
     plot_tool_path,
@@ -46,6 +50,7 @@ from .common import (
     json_text,
     load_robot,
     parse_number,
+    working,
 )
 from .topp import (
     EXIT_INFEASIBLE,
@@ -88,6 +93,21 @@ def _mintime(
         "+-140 mm of the cycle centre, 25 mm above it).")] = False,
     clearance: Annotated[float, typer.Option(
         "--clearance", help="Minimum distance from every box (m, or mm with --mm).")] = 0.0,
+    bodies: Annotated[bool, typer.Option(
+        "--bodies", help="Also keep the tool and wrist bodies (capsules around the tool axis "
+        "and the wrist, from the design's L3, L4 + L5) out of every box, not only the tool "
+        "tip.")] = False,
+    tool_radius: Annotated[float | None, typer.Option(
+        "--tool-radius", help=f"Tool capsule radius (m, or mm with --mm; default "
+        f"{1e3 * TOOL_RADIUS:g} mm); implies --bodies.")] = None,
+    wrist_radius: Annotated[float | None, typer.Option(
+        "--wrist-radius", help=f"Wrist capsule radius (m, or mm with --mm; default "
+        f"{1e3 * WRIST_RADIUS:g} mm); implies --bodies.")] = None,
+    wrist: Annotated[str, typer.Option(
+        "--wrist", metavar="|".join(WRIST_MODES), help="free: swing and roll move as the "
+        "optimiser likes between their start and goal values; hold-swing, hold-roll, "
+        "hold-both: fixed at the start value along the motion (start and goal must agree).")]
+    = "free",
     intervals: Annotated[int, typer.Option(
         "--intervals", help="Mesh intervals of the transcription.")] = DEFAULT_INTERVALS,
     design: DesignOption = "wu2017",
@@ -113,6 +133,8 @@ def _mintime(
     with exit_on_error("mintime"):
         code = run_mintime(start=start, goal=goal, out=out, floor=floor, keep_out=keep_out or [],
                            obstacle=obstacle, clearance=clearance, intervals=intervals,
+                           bodies=bodies, tool_radius=tool_radius, wrist_radius=wrist_radius,
+                           wrist=wrist,
                            design=design, rate=rate, tool_speed=tool_speed,
                            tool_acceleration=tool_acceleration, summary=summary, plots=plots,
                            mujoco=mujoco, units=Units(mm=mm, deg=deg), motor=motor,
@@ -123,8 +145,13 @@ def _mintime(
 _mintime.__doc__ = help_text(f"""
     Minimum-time rest-to-rest motion from --from to --to with the path free (direct
     transcription, IPOPT), under the design's joint torque and speed limits, with an optional
-    floor and keep-out boxes for the tool tip. Starts from the time-optimal motion along the
-    straight line (or a gate path over the boxes) and reports the gain over it.
+    floor and keep-out boxes for the tool tip (and with --bodies the tool and wrist capsules).
+    Starts from the time-optimal motion along the straight line (or a gate path over the boxes)
+    and reports the gain over it. By default the swing and roll angles move freely between
+    their start and goal values (not along the straight interpolation); --wrist holds them.
+    The printout and the summary say how far each wrist angle moved and its largest deviation
+    from the straight interpolation. Progress lines (building, warm start, solving, checking,
+    writing) go to stderr.
 
     Writes the trajectory file (docs/trajectory-files.md: '# key: value' metadata lines, then
     columns t_s, theta1_rad..beta_rad, theta1_dot_rad_s.., theta1_ddot_rad_s2.., tau1_Nm..tau5_Nm,
@@ -157,10 +184,24 @@ def _pose_error(err: Exception, poses: dict) -> CliError:
     return CliError(text)
 
 
+def wrist_text(result) -> str:
+    """``alpha held, beta moved 90 deg (max 1.13 deg off the straight interpolation)``."""
+    parts = []
+    for name, m in result.wrist_motion().items():
+        if m["held"]:
+            parts.append(f"{name} held")
+        else:
+            parts.append(f"{name} moved {np.degrees(m['range_rad']):.3f} deg (max "
+                         f"{np.degrees(m['max_deviation_rad']):.3f} deg off the straight "
+                         "interpolation)")
+    return ", ".join(parts)
+
+
 def run_mintime(*, start, goal, out: Path, floor, keep_out, obstacle: bool, clearance: float,
                 intervals: int, design: str, rate: float, tool_speed, tool_acceleration,
                 summary: Path | None, plots: Path | None, mujoco: bool, units: Units,
-                motor: bool = False, options: dict | None = None) -> int:
+                motor: bool = False, options: dict | None = None, bodies: bool = False,
+                tool_radius=None, wrist_radius=None, wrist: str = "free") -> int:
     """The command's work; returns the exit code (errors raise :class:`CliError`)."""
     t_start = time.perf_counter()
     check_output_file(out, "--out")  # before its suffix is changed: '' or '.' is a folder
@@ -175,8 +216,21 @@ def run_mintime(*, start, goal, out: Path, floor, keep_out, obstacle: bool, clea
                                                                 for p in figures}})
     rate = check_rate(rate)
     check_options({"--tool-speed": tool_speed, "--tool-acceleration": tool_acceleration})
+    if wrist not in WRIST_MODES:
+        raise CliError(f"--wrist {wrist!r}: expected one of {', '.join(WRIST_MODES)}")
     robot = load_robot(design)
     length = units.scale("length")
+    capsules = None
+    if bodies or tool_radius is not None or wrist_radius is not None:
+        radii = {}
+        for option, value, name in (("--tool-radius", tool_radius, "tool_radius"),
+                                    ("--wrist-radius", wrist_radius, "wrist_radius")):
+            if value is not None:
+                v = float(value) / length
+                if not (np.isfinite(v) and 0.0 <= v <= 1.0):
+                    raise CliError(f"{option} {value!r}: must be finite, >= 0 and <= 1 m")
+                radii[name] = v
+        capsules = Bodies(**radii)
     a = units.to_si(np.asarray(start, dtype=float), POSE_KINDS)
     b = units.to_si(np.asarray(goal, dtype=float), POSE_KINDS)
     shown = {what: " ".join(f"{v:g}" for v in pose) for what, pose in (("start", start),
@@ -202,7 +256,8 @@ def run_mintime(*, start, goal, out: Path, floor, keep_out, obstacle: bool, clea
             result = planner.solve(a, b, limits=limits,
                                    floor=None if floor is None else floor / length,
                                    keep_out=boxes, clearance=clearance / length,
-                                   n_intervals=intervals)
+                                   n_intervals=intervals, wrist=wrist, bodies=capsules,
+                                   progress=working)
     except InfeasibleError as err:
         raise CliError(str(_pose_error(err, shown)), EXIT_INFEASIBLE) from None
     except UnreachablePoseError as err:  # the path, not a given pose: no motion in the workspace
@@ -215,24 +270,25 @@ def run_mintime(*, start, goal, out: Path, floor, keep_out, obstacle: bool, clea
     for w in caught:
         typer.echo(f"hybrid5 mintime: warning: {w.message}", err=True)
     if mujoco:
-        track_in_mujoco(result)
+        with working("mintime: running the trajectory in MuJoCo"):
+            track_in_mujoco(result)
     n_samples = check_samples(rate, result.duration)
     t_out = time.perf_counter()
-    samples = result.sample(rate)
-    trajectory = Trajectory.from_samples(samples)
-    info = result.summary()
-    info.update({"design": robot.design.name, "design_digest": robot.design.digest,
-                 "rate_hz": rate, "samples": n_samples, "csv": str(out)})
-    axes = [plot(result) for plot in figures.values()]
-    phases["sampling"] = time.perf_counter() - t_out
-    info["times_s"] = command_times(phases, t_start)
-    with atomic_outputs(out, summary_path, *figures) as (tmp_csv, tmp_json, *tmp_png):
-        write_trajectory(tmp_csv, trajectory, design=robot.design, motor=motor,
-                         metadata={"limits": limits.as_dict(), "command": "hybrid5 mintime",
-                                   "options": options or {}})
-        tmp_json.write_text(json_text(info), encoding="utf-8")
-        for ax, tmp in zip(axes, tmp_png, strict=True):
-            ax.figure.savefig(tmp, format="png", dpi=120)
+    with working(f"mintime: sampling {n_samples} rows and writing {out}"):
+        trajectory = Trajectory.from_samples(result.sample(rate))
+        info = result.summary()
+        info.update({"design": robot.design.name, "design_digest": robot.design.digest,
+                     "rate_hz": rate, "samples": n_samples, "csv": str(out)})
+        axes = [plot(result) for plot in figures.values()]
+        phases["sampling"] = time.perf_counter() - t_out
+        info["times_s"] = command_times(phases, t_start)
+        with atomic_outputs(out, summary_path, *figures) as (tmp_csv, tmp_json, *tmp_png):
+            write_trajectory(tmp_csv, trajectory, design=robot.design, motor=motor,
+                             metadata={"limits": limits.as_dict(), "command": "hybrid5 mintime",
+                                       "options": options or {}})
+            tmp_json.write_text(json_text(info), encoding="utf-8")
+            for ax, tmp in zip(axes, tmp_png, strict=True):
+                ax.figure.savefig(tmp, format="png", dpi=120)
     written = [str(out), str(summary_path), *map(str, figures)]
     ver = result.verification
     line = (f"duration {result.duration:.6f} s ({result.status.value}, {intervals} intervals, "
@@ -243,5 +299,6 @@ def run_mintime(*, start, goal, out: Path, floor, keep_out, obstacle: bool, clea
         line += f", penetration {1e3 * ver.max_penetration:.3f} mm"
     if result.tracking is not None:
         line += f"; MuJoCo tip error {1e3 * result.tracking.max_tip_error:.3f} mm"
+    line += "; wrist " + wrist_text(result)
     typer.echo(f"{line}; wrote {', '.join(written)}")
     return EXIT_OK

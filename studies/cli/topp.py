@@ -46,6 +46,7 @@ from .common import (
     json_text,
     load_robot,
     read_csv_table,
+    working,
 )
 
 #: No admissible motion under the limits (heavy payload, boundary speeds...).
@@ -243,21 +244,24 @@ def run_topp(*, out: Path, cycle: bool, waypoints: Path | None, center, blend_ra
         tool_path = waypoint_path(poses, blend=blend, **kwargs)
     phases = {}
     try:
-        joint_path = JointPath(robot, tool_path)
-        extra = () if strut_force is None else (StrutForceLimit(strut_force,
-                                                                model=StrutForces(robot)),)
-        limits = MotionLimits.from_design(robot.design, tool_speed=tool_speed,
-                                          tool_acceleration=tool_acceleration,
-                                          jerk=jerk_limited, joint_jerk=jerk, tool_jerk=tool_jerk,
-                                          extra=extra)
-        dynamics = Dynamics(robot)
+        with working("topp: building the path and the limits"):
+            joint_path = JointPath(robot, tool_path)
+            extra = () if strut_force is None else (StrutForceLimit(strut_force,
+                                                                    model=StrutForces(robot)),)
+            limits = MotionLimits.from_design(robot.design, tool_speed=tool_speed,
+                                              tool_acceleration=tool_acceleration,
+                                              jerk=jerk_limited, joint_jerk=jerk,
+                                              tool_jerk=tool_jerk, extra=extra)
+            dynamics = Dynamics(robot)
         phases["setup"] = time.perf_counter() - start
-        if with_jerk:
-            # the jerk solver's own default check is 1 %: deliver 0.1 % as for TOPP-RA
-            result = topp_jerk(joint_path, limits, dynamics=dynamics, n_gridpoints=n_grid,
-                               verify_tol=TOPP_TOL)
-        else:
-            result = topp(joint_path, limits, dynamics=dynamics, n_gridpoints=n_grid)
+        # the solvers check their own result between gridpoints: one phase
+        with working(f"topp: solving and verifying on {n_grid} gridpoints"):
+            if with_jerk:
+                # the jerk solver's own default check is 1 %: deliver 0.1 % as for TOPP-RA
+                result = topp_jerk(joint_path, limits, dynamics=dynamics, n_gridpoints=n_grid,
+                                   verify_tol=TOPP_TOL)
+            else:
+                result = topp(joint_path, limits, dynamics=dynamics, n_gridpoints=n_grid)
         phases["solve"] = time.perf_counter() - start - phases["setup"]
     except InfeasibleError as err:
         code = EXIT_UNREACHABLE if err.which.startswith("workspace") else EXIT_INFEASIBLE
@@ -266,19 +270,18 @@ def run_topp(*, out: Path, cycle: bool, waypoints: Path | None, center, blend_ra
         raise CliError(str(err), EXIT_SOLVER) from None
     n_samples = check_samples(rate, result.duration)
     t_out = time.perf_counter()
-    samples = result.sample(rate)
-    trajectory = Trajectory.from_samples(samples)
-    notes = list(tool_path.notes)
-    info = result.summary()
-    info.update({"design": robot.design.name, "design_digest": robot.design.digest,
-                 "path": "cycle" if cycle else str(waypoints), "blend": blend, "rate_hz": rate,
-                 "samples": n_samples, "csv": str(out), "path_notes": notes,
-                 "blends_reduced": sum("blend radius reduced" in n for n in notes)})
-    phases["sampling"] = time.perf_counter() - t_out
-    info["times_s"] = command_times(phases, start)
-    write_outputs(out, summary_path, trajectory, info, design=robot.design, motor=motor,
-                  metadata={"limits": limits.as_dict(), "command": "hybrid5 topp",
-                            "options": options or {}})
+    with working(f"topp: sampling {n_samples} rows and writing {out}"):
+        trajectory = Trajectory.from_samples(result.sample(rate))
+        notes, info = list(tool_path.notes), result.summary()
+        info.update({"design": robot.design.name, "design_digest": robot.design.digest,
+                     "path": "cycle" if cycle else str(waypoints), "blend": blend,
+                     "rate_hz": rate, "samples": n_samples, "csv": str(out), "path_notes": notes,
+                     "blends_reduced": sum("blend radius reduced" in n for n in notes)})
+        phases["sampling"] = time.perf_counter() - t_out
+        info["times_s"] = command_times(phases, start)
+        write_outputs(out, summary_path, trajectory, info, design=robot.design, motor=motor,
+                      metadata={"limits": limits.as_dict(), "command": "hybrid5 topp",
+                                "options": options or {}})
     for note in notes:
         typer.echo(f"note: {note}")
     if result.status.is_inaccurate:
