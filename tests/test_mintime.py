@@ -10,8 +10,10 @@ import pytest
 
 from hybrid5.kinematics import Design, InvalidInputError, Robot, UnreachablePoseError
 from hybrid5.optim.mintime import (
+    Bodies,
     KeepOutBox,
     MinTimePlanner,
+    body_segments,
     plot_mintime_torques,
     plot_tool_path,
     standard_obstacle,
@@ -238,7 +240,20 @@ def test_cli_writes_the_trajectory(tmp_path):
             "--intervals", "20", "--out", str(out), "--plots", str(tmp_path)]
     res = CliRunner().invoke(app, args)
     assert res.exit_code == 0, res.output
-    assert "gain" in res.output
+    assert "gain" in res.stdout
+    assert "wrist alpha moved" in res.stdout
+    assert "beta moved 90.000 deg" in res.stdout
+    phases = [line.split(" (")[0].removesuffix(" ...") for line in res.stderr.splitlines()]
+    assert phases[:4] == ["mintime: building the NLP", "mintime: warm start",
+                          "mintime: solving with IPOPT", "mintime: checking between the nodes"]
+    assert phases[-1].startswith("mintime: sampling")
+    held = ["mintime", "--from", "-0.1525", "0", "-0.85", "0", "0", "--to", "0.1525", "0",
+            "-0.85", "0", "0.5", "--wrist", "hold-roll", "--out", str(tmp_path / "h.csv")]
+    res = CliRunner().invoke(app, held)
+    assert res.exit_code == 2
+    assert "beta is held" in res.output
+    assert "0 -> 0.5 rad" in res.output
+    assert not (tmp_path / "h.csv").exists()
     traj = read_trajectory(out, need=("q", "qd", "qdd", "tau"))
     assert np.allclose(traj.q[0], Robot(Design.load("wu2017")).ik(A))
     assert traj.rate == 1000.0
@@ -302,3 +317,125 @@ def test_package_modules_import_one_way():
 
     for module in graph:
         visit(module, [])
+
+
+# --- wrist modes -------------------------------------------------------------------------------
+
+
+def test_held_wrist_stays_at_its_start_value(planner, free):
+    """hold-swing fixes alpha (value, rate, acceleration) along the whole motion; the roll still
+    turns by 90 deg, and the summary says which angle moved and how far off the straight
+    interpolation (recomputed here from the exact polynomial on a fine grid)."""
+    held = planner.solve(A, B, n_intervals=N_FAST, wrist="hold-swing")
+    assert held.success
+    assert held.verification.passed
+    t = np.linspace(0.0, held.duration, 997)
+    q = held.state(t)[0]
+    assert np.array_equal(q[:, 3], np.full(t.size, held.q[0, 3]))
+    wrist = held.summary()["wrist"]
+    assert wrist["mode"] == "hold-swing"
+    assert wrist["alpha"] == {"held": True, "range_rad": 0.0, "max_deviation_rad": 0.0}
+    assert wrist["beta"]["held"] is False
+    assert wrist["beta"]["range_rad"] == pytest.approx(math.pi / 2, abs=1e-9)
+    line = held.q[0, 4] + (held.q[-1, 4] - held.q[0, 4]) * t / held.duration
+    fine = np.abs(q[:, 4] - line).max()
+    assert wrist["beta"]["max_deviation_rad"] == pytest.approx(fine, rel=0.05)
+    # free: the summary reports the swing the optimiser chose, recomputed the same way
+    motion = free.wrist_motion()["alpha"]
+    q_free = free.state(np.linspace(0.0, free.duration, 997))[0]
+    assert motion["range_rad"] == pytest.approx(np.ptp(q_free[:, 3]), rel=0.05, abs=1e-6)
+
+
+@pytest.mark.parametrize(("wrist", "match"), [("hold-roll", "beta is held"),
+                                              ("hold-both", "beta is held"),
+                                              ("hold", "wrist = 'hold'")])
+def test_held_wrist_angle_must_agree_at_both_ends(planner, wrist, match):
+    cached = len(planner._cache)
+    with pytest.raises(InvalidInputError, match=match):
+        planner.solve(A, B, n_intervals=N_FAST, wrist=wrist)
+    assert len(planner._cache) == cached
+
+
+# --- bodies ------------------------------------------------------------------------------------
+
+
+def test_capsule_depth_is_exact():
+    """The exact capsule-box depth against closed forms (a segment parallel to a face, one
+    crossing the box, a segment off a corner) and against a dense sampling of the segment."""
+    box = KeepOutBox([0.0, 0.0, 0.0], [1.0, 1.0, 1.0])
+    a = np.array([[0.2, 0.5, 1.3], [-0.5, 0.5, 0.5], [1.3, 1.4, 2.0]])
+    b = np.array([[0.8, 0.5, 1.3], [1.5, 0.5, 0.5], [1.3, 1.4, 1.5]])
+    depth = box.capsule_depth(a, b, 0.05)
+    assert depth == pytest.approx([0.05 - 0.3, 0.05 + 0.5, 0.05 - math.hypot(0.3, 0.4, 0.5)],
+                                  abs=1e-12)
+    rng = np.random.default_rng(3)
+    a, b = rng.uniform(-1.0, 2.0, (200, 3)), rng.uniform(-1.0, 2.0, (200, 3))
+    s = np.linspace(0.0, 1.0, 20001)
+    dense = np.array([box.signed_distance(p + s[:, None] * (q - p)).min()
+                      for p, q in zip(a, b, strict=True)])
+    exact = 0.02 - box.capsule_depth(a, b, 0.02)
+    assert np.all(exact <= dense + 1e-12)  # never misses a closer point
+    # and is within the dense grid's reach: the distance is 1-Lipschitz along the segment
+    reach = 0.5 * np.linalg.norm(b - a, axis=1) * (s[1] - s[0])
+    assert np.all(dense - exact <= reach + 1e-12)
+
+
+def test_body_function_matches_numpy_and_finite_differences(planner):
+    """The NLP's capsule ends (CasADi, from the symbolic forward kinematics) equal the numpy
+    ones, and their CasADi Jacobian matches central differences of the numpy formula."""
+    import casadi as ca
+
+    robot = planner.robot
+    geo = robot.design.geometry
+    f = planner.functions.body_function
+    q = robot.ik(np.array([[0.05, -0.03, -0.82, 0.4, 0.3], [-0.1, 0.08, -0.9, -0.6, -1.0]]))
+
+    def ends(qv):
+        pose = robot.fk(qv[None, :])[0]
+        segs = body_segments(pose[:, None], geo, 0.01)
+        return np.column_stack([np.array(e)[:, 0] for seg in segs for e in seg]).ravel("F")
+
+    qs, r_t = ca.SX.sym("q", 5), ca.SX.sym("r")
+    jac = ca.Function("j", [qs, r_t], [ca.jacobian(ca.vec(f(qs, r_t)), qs)])
+    for qv in q:
+        assert np.allclose(np.asarray(f(qv, 0.01)).ravel("F"), ends(qv), atol=1e-12)
+        h = 1e-6
+        fd = np.column_stack([(ends(qv + h * e) - ends(qv - h * e)) / (2 * h) for e in np.eye(5)])
+        assert np.allclose(np.asarray(jac(qv, 0.01)), fd, atol=1e-7)
+
+
+def test_tool_body_crossing_a_bar_is_kept_out(planner):
+    """A bar 15 mm above the straight path: the tip passes under it, but the tool above the tip
+    crosses it (the exact capsule check finds 27 mm of overlap); with ``bodies`` the motion
+    keeps the tool and wrist capsules out, checked between the nodes."""
+    from dataclasses import replace
+
+    start, goal = A.copy(), B.copy()
+    goal[4] = 0.0
+    bar = KeepOutBox([-0.02, -0.04, -0.835], [0.02, 0.04, -0.80], "bar")
+    tip_only = planner.solve(start, goal, n_intervals=24, keep_out=[bar])
+    assert tip_only.verification.passed
+    assert [c.name for c in tip_only.verification.clearances] == ["keep-out bar"]
+    check = verify_trajectory(replace(tip_only, bodies=Bodies()))
+    depth = {c.name: c.depth for c in check.clearances}
+    assert depth["keep-out bar"] <= 0.0 < depth["keep-out bar (tool)"]
+    assert not check.passed
+    kept = planner.solve(start, goal, n_intervals=24, keep_out=[bar], bodies=Bodies())
+    assert kept.success
+    assert kept.verification.passed
+    depth = {c.name: c.depth for c in kept.verification.clearances}
+    assert set(depth) == {"keep-out bar", "keep-out bar (tool)", "keep-out bar (wrist)"}
+    assert max(depth.values()) <= kept.verification.clearance_tol
+    assert kept.summary()["bodies"] == {"tool_radius_m": 0.01, "wrist_radius_m": 0.03}
+
+
+def test_bodies_inside_a_box_at_the_start_are_rejected(planner):
+    """A box 60 mm above the start's tip, which the tool body reaches: refused before any
+    solve, as is a negative radius."""
+    box = KeepOutBox([-0.2, -0.05, -0.79], [-0.1, 0.05, -0.75], "shelf")
+    cached = len(planner._cache)
+    with pytest.raises(InvalidInputError, match=r"the tool body .* inside keep-out shelf"):
+        planner.solve(A, B, keep_out=[box], bodies=Bodies())
+    with pytest.raises(InvalidInputError, match="tool_radius"):
+        Bodies(tool_radius=-1.0)
+    assert len(planner._cache) == cached
