@@ -254,6 +254,14 @@ def test_cli_writes_the_trajectory(tmp_path):
     assert "beta is held" in res.output
     assert "0 -> 0.5 rad" in res.output
     assert not (tmp_path / "h.csv").exists()
+    for extra, needle in ((["--wrist", "loose"], "--wrist 'loose'"),
+                          (["--tool-radius", "-5"], "--tool-radius -5.0"),
+                          (["--tool-radius", "0.085", "--standard-obstacle"],
+                           "tool_radius = 0.085 m must be below the tool length")):
+        res = CliRunner().invoke(app, [*held[:12], "0", *extra, "--out", str(tmp_path / "h.csv")])
+        assert res.exit_code == 2, res.output
+        assert needle in res.output
+    assert not (tmp_path / "h.csv").exists()
     traj = read_trajectory(out, need=("q", "qd", "qdd", "tau"))
     assert np.allclose(traj.q[0], Robot(Design.load("wu2017")).ik(A))
     assert traj.rate == 1000.0
