@@ -63,8 +63,9 @@ from .topp import (
 )
 
 MINTIME_EXIT_HELP = (
-    "Exit codes: 0 success; 2 bad input (unreachable or non-finite poses, a pose inside a box or "
-    "below the floor; nothing is written); 4 no motion satisfies the constraints (a pose that "
+    "Exit codes: 0 success; 2 bad input (unreachable or non-finite poses, a pose inside a box (its "
+    "tip, or with --bodies a capsule) or below the floor, a held wrist angle that differs between "
+    "--from and --to; nothing is written); 4 no motion satisfies the constraints (a pose that "
     "cannot be held, no path inside the workspace); 5 solver failure (not converged)."
 )
 #: The planner's names of the two poses and the options that give them.
