@@ -13,6 +13,12 @@ import jupytext
 import pytest
 
 NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("*.py"))
+#: Notebooks whose quick mode alone takes 40-50 s on 2 cores (IPOPT co-design solves, a Pareto
+#: chain and its population on Dask): their quick run is a slow test too, to keep the default
+#: suite short; the studies they show are tested in the default suite by their own test files.
+HEAVY = {"synthesis", "pareto"}
+QUICK_RUNS = [pytest.param(p, id=p.stem, marks=pytest.mark.slow) if p.stem in HEAVY
+              else pytest.param(p, id=p.stem) for p in NOTEBOOKS]
 
 
 def test_there_are_notebooks():
@@ -34,7 +40,7 @@ def run_notebook(path: Path, folder: Path, *, quick: bool, timeout: float) -> No
     assert list((folder / "figures").glob("*.png")), "the notebook saved no figure"
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+@pytest.mark.parametrize("path", QUICK_RUNS)
 def test_notebook_runs_in_quick_mode(path, tmp_path):
     run_notebook(path, tmp_path, quick=True, timeout=600)
 
