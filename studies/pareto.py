@@ -18,7 +18,8 @@ r"""Pareto fronts of the co-design on Dask: the epsilon-constraint IPOPT front, 
    algorithm: NSGA-II", IEEE TEC 6(2), doi:10.1109/4235.996017; pymoo, Blank & Deb 2020) over
    the varied design values and the imposed objective's value, each generation's designs
    judged on Dask in chunks; a design that fails the kinematic check has the constraint
-   violation (fraction of unreachable samples) + (k_min - smallest inverse condition)+. The IPOPT
+   violation (fraction of unreachable samples) + (k_min - smallest inverse condition)+, one
+   below ``min_frequency`` (when given) 1 - f_1/f_min. The IPOPT
    front passes when no population point dominates any of its points by more than
    ``tolerance`` (:func:`~hybrid5.optim.synthesis.pareto.domination_margin`).
 
@@ -36,9 +37,10 @@ from typing import Any
 
 import numpy as np
 
-from hybrid5.kinematics import Design
+from hybrid5.kinematics import Design, Robot
 from hybrid5.kinematics.errors import DesignError, InvalidInputError
 from hybrid5.kinematics.files import atomic_path, json_text
+from hybrid5.kinematics.stiffness import Stiffness
 from hybrid5.optim import synthesis as sy
 from hybrid5.optim.synthesis import pareto as pf
 from hybrid5.optim.synthesis.judge import evaluate
@@ -74,9 +76,18 @@ class ParetoConfig:
     n_gridpoints : int
         NLP gridpoints per centre (default 40: the front is solved 30+ times).
     evaluation_gridpoints : int
-        Uniform gridpoints of the verified TOPP that times every design alike.
+        Uniform gridpoints of the verified TOPP that times every design alike (the front, the
+        seed and NSGA-II's final non-dominated designs).
+    population_gridpoints : int
+        Uniform gridpoints of the verified TOPP inside NSGA-II's loop (cheaper; its final
+        feasible designs are re-timed at ``evaluation_gridpoints`` before the check).
     population, generations : int
-        NSGA-II's population size and generations (0 generations: no cross-check).
+        NSGA-II's population size and generations (0 generations: no cross-check); the
+        initial population holds the IPOPT front's anchors, the rest random.
+    min_frequency : float or None
+        Lowest admissible first natural frequency (Hz) of every front and population design on
+        every sample of its cylinder (:class:`hybrid5.optim.synthesis.CycleProblem`'s
+        ``min_frequency``); none if None.
     tolerance : float
         Largest admissible domination of an IPOPT point by a population point (relative).
     seed : int
@@ -91,8 +102,10 @@ class ParetoConfig:
     levels: tuple[float, ...] | None = None
     n_gridpoints: int = 40
     evaluation_gridpoints: int = CYCLE_SWEEP_GRIDPOINTS
-    population: int = 40
-    generations: int = 15
+    population_gridpoints: int = 60
+    population: int = 32
+    generations: int = 6
+    min_frequency: float | None = None
     tolerance: float = 0.005
     seed: int = 0
 
@@ -114,7 +127,7 @@ class ParetoConfig:
             raise InvalidInputError(f"levels = {self.levels!r}: expected >= 2 finite values > 0 (m)")
         object.__setattr__(self, "levels", tuple(sorted(set(levels))))
         for key, low in (("population", 4), ("generations", 0), ("seed", 0),
-                         ("evaluation_gridpoints", 10)):
+                         ("evaluation_gridpoints", 10), ("population_gridpoints", 10)):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise InvalidInputError(f"{key} = {value!r}: expected an integer >= {low}")
@@ -130,7 +143,7 @@ class ParetoConfig:
         """The seed co-design problem (validated)."""
         return sy.CycleProblem(Design.load(self.design), sy.PrescribedCylinder(*self.workspace),
                                k_min=self.k_min, vary=self.vary, bounds=dict(self.bounds),
-                               n_gridpoints=self.n_gridpoints)
+                               n_gridpoints=self.n_gridpoints, min_frequency=self.min_frequency)
 
     def seed_level(self, problem: sy.CycleProblem) -> float:
         """The seed's level: the seed cylinder's radius, or the base design's ``L1 + L2``."""
@@ -252,7 +265,15 @@ def _evaluate_rows(spec: dict) -> dict[str, np.ndarray]:
             cond = ev.min_condition if math.isfinite(ev.min_condition) else 0.0
             violation[i] = ev.n_unreachable / len(poses) + max(pb.k_min - cond, 0.0) + 1e-6
             continue
-        res = sy.evaluate_cycle(pb, values, n_gridpoints=config.evaluation_gridpoints, poses=poses)
+        if pb.min_frequency is not None:
+            robot = Robot(sy.design_with(pb.design, full))
+            f1 = float(Stiffness(robot).frequencies(robot.ik(poses))[:, 0].min())
+            if f1 < pb.min_frequency:
+                violation[i] = 1.0 - f1 / pb.min_frequency + 1e-6
+                continue
+        res = sy.evaluate_cycle(pb, values, n_gridpoints=spec.get("gridpoints",
+                                                                  config.evaluation_gridpoints),
+                                poses=poses)
         if res.feasible:
             times[i] = res.cycle_time
         else:
@@ -260,9 +281,11 @@ def _evaluate_rows(spec: dict) -> dict[str, np.ndarray]:
     return {"cycle_time": times, "violation": violation}
 
 
-def _evaluate(client, config: ParetoConfig, rows: np.ndarray) -> dict[str, np.ndarray]:
-    """:func:`_evaluate_rows` on Dask, in chunks of :data:`EVALUATION_CHUNK`."""
-    spec = _spec(config)
+def _evaluate(client, config: ParetoConfig, rows: np.ndarray, *,
+              gridpoints: int | None = None) -> dict[str, np.ndarray]:
+    """:func:`_evaluate_rows` on Dask, in chunks of :data:`EVALUATION_CHUNK`, timed on
+    ``gridpoints`` (default ``config.evaluation_gridpoints``)."""
+    spec = {**_spec(config), "gridpoints": gridpoints or config.evaluation_gridpoints}
     futures = [client.submit(_evaluate_rows, {**spec, "rows": rows[i:i + EVALUATION_CHUNK]},
                              pure=False) for i in range(0, len(rows), EVALUATION_CHUNK)]
     parts = client.gather(futures)
@@ -282,8 +305,12 @@ def _chains(config: ParetoConfig, pivot: float) -> list[list[float]]:
     return [c for c in (down, up) if c]
 
 
-def _nsga2(client, config: ParetoConfig, problem: sy.CycleProblem, level_range):
-    """NSGA-II over (varied values, level); returns the final population and the count."""
+def _nsga2(client, config: ParetoConfig, problem: sy.CycleProblem, level_range,
+           anchors: np.ndarray):
+    """NSGA-II over (varied values, level), timed on ``config.population_gridpoints``, its
+    initial population the rows ``anchors`` and random rows; its final feasible designs
+    re-timed at ``config.evaluation_gridpoints`` (the front's yardstick). Returns the
+    final population and the number of designs judged."""
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.problem import Problem
     from pymoo.optimize import minimize
@@ -299,19 +326,27 @@ def _nsga2(client, config: ParetoConfig, problem: sy.CycleProblem, level_range):
             super().__init__(n_var=len(lo), n_obj=2, n_ieq_constr=1, xl=lo, xu=hi)
 
         def _evaluate(self, x, out, *args, **kwargs):
-            res = _evaluate(client, config, np.asarray(x))
+            res = _evaluate(client, config, np.asarray(x), gridpoints=config.population_gridpoints)
             count[0] += len(x)
             t = np.where(np.isfinite(res["cycle_time"]), res["cycle_time"], 10.0)
             out["F"] = np.column_stack([t, senses[1] * _imposed_value(config, problem, x)])
             out["G"] = res["violation"][:, None]
 
-    algorithm = NSGA2(pop_size=config.population)
+    rng = np.random.default_rng(config.seed)
+    n_random = max(config.population - len(anchors), 0)
+    start = np.vstack([np.clip(anchors, lo, hi), lo + (hi - lo) * rng.random((n_random, len(lo)))])
+    algorithm = NSGA2(pop_size=config.population, sampling=start)
     res = minimize(_Front(), algorithm, ("n_gen", max(config.generations, 1)), seed=config.seed,
                    verbose=False)
     pop = res.pop
     X, F, G = pop.get("X"), pop.get("F"), pop.get("G")
     feasible = G[:, 0] <= 0.0
     F = F * senses
+    if feasible.any():  # the check compares the front with these times only
+        again = _evaluate(client, config, X[feasible])
+        F[feasible, 0] = again["cycle_time"]
+        feasible[feasible] = again["violation"] == 0.0
+        count[0] += int(feasible.sum())
     F[~feasible] = np.nan
     return {"X": X, "F": F, "feasible": feasible}, count[0]
 
@@ -354,8 +389,10 @@ def run_pareto(config: ParetoConfig, *, scheduler: str | None = None,
         population, margin, passed, pop_seconds, n_eval = None, None, None, 0.0, 0
         if config.generations and front:
             began = time.perf_counter()
+            F_front = np.array([[p.cycle_time, p.objective(config.imposed)] for p in front])
+            ends = sorted({int(np.argmin(F_front[:, j] * senses[j])) for j in range(2)})
             population, n_eval = _nsga2(client, config, problem,
-                                        (min(config.levels), max(config.levels)))
+                                        (min(config.levels), max(config.levels)), rows[ends])
             pop_seconds = time.perf_counter() - began
     front_timed = timed["cycle_time"][:-1]
     seed_point = {"design": problem.design.name, "level": pivot,

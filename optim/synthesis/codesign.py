@@ -23,7 +23,13 @@ from hybrid5.kinematics.errors import DesignError, InvalidInputError
 from ..cycle import CycleTimer
 from ..status import InfeasibleError, SolverError, SolveResult, check_status
 from ..topp import make_grid
-from .constraints import coefficient_blocks, cycle_coefficient_function, cycle_rows, one_sided_samples
+from .constraints import (
+    coefficient_blocks,
+    cycle_coefficient_function,
+    cycle_rows,
+    frequency_block,
+    one_sided_samples,
+)
 from .judge import evaluate
 from .multipliers import ACTIVE_TOL, Multipliers, Price, row_prices
 from .nlp import IPOPT_OPTIONS, SynthesisNLP, default_start, solve_ipopt
@@ -197,6 +203,12 @@ class CycleNLP(SynthesisNLP):
         n_rows = sum(b.shape[0] for b in blocks)
         lbg += [-1.0] * n_rows
         ubg += [1.0] * n_rows
+        self.n_frequency = 0
+        if problem.min_frequency is not None:  # before the cap: _cycle_prices counts from the end
+            rows, lo, hi = frequency_block(self.poses, values, problem.design,
+                                           problem.min_frequency)
+            blocks.append(rows)
+            lbg, ubg, self.n_frequency = [*lbg, *lo], [*ubg, *hi], len(lo)
         if problem.max_length is not None:
             blocks.append(values["L1"] + values["L2"])
             lbg.append(-math.inf)
@@ -252,7 +264,7 @@ class CycleNLP(SynthesisNLP):
         out = self._prices(values, min_condition, duals)
         i0 = self.n_kinematic
         cap = self.problem.max_length
-        i1 = len(duals["g"]) - (cap is not None)
+        i1 = len(duals["g"]) - (cap is not None) - self.n_frequency
         out += row_prices(self.row_names, duals["g"][i0:i1], duals["lam_g"][i0:i1])
         if cap is not None:
             v = float(duals["g"][-1])

@@ -67,6 +67,14 @@ class _ProblemBase:
                                     f"range [{lim.alpha_min!r}, {lim.alpha_max!r}] rad")
         return vary
 
+    def _check_min_frequency(self) -> None:
+        """Normalise ``min_frequency`` (Hz): None or a finite value > 0."""
+        if self.min_frequency is not None:
+            f_min = finite_float(self.min_frequency, "min_frequency")
+            if not f_min > 0:
+                raise InvalidInputError(f"min_frequency = {self.min_frequency!r} Hz: must be > 0")
+            object.__setattr__(self, "min_frequency", f_min)
+
     @property
     def base_values(self) -> dict[str, float]:
         """Every variable's value in the base design (:func:`~.space.design_values`), a new dict."""
@@ -128,11 +136,7 @@ class KinematicProblem(_ProblemBase):
         if self.objective not in OBJECTIVES:
             raise InvalidInputError(f"objective = {self.objective!r}: expected one of "
                                     f"{list(OBJECTIVES)}")
-        if self.min_frequency is not None:
-            f_min = finite_float(self.min_frequency, "min_frequency")
-            if not f_min > 0:
-                raise InvalidInputError(f"min_frequency = {self.min_frequency!r} Hz: must be > 0")
-            object.__setattr__(self, "min_frequency", f_min)
+        self._check_min_frequency()
         if self.objective == "conditioning":
             if self.total_length is None or not (math.isfinite(self.total_length)
                                                  and self.total_length > 0):
@@ -231,6 +235,9 @@ class CycleProblem(_ProblemBase):
         :data:`CYCLE_GRIDPOINTS`).
     max_length : float, optional
         Upper bound on ``L1 + L2`` (m), for a Pareto front of cycle time against compactness.
+    min_frequency : float, optional
+        Lowest admissible first natural frequency (Hz) on every sample, as
+        :class:`KinematicProblem`'s (the gear ratio enters through the drives' stiffness).
 
     Raises
     ------
@@ -247,6 +254,7 @@ class CycleProblem(_ProblemBase):
     centres: tuple[tuple[float, float, float], ...] | None = None
     n_gridpoints: int = CYCLE_GRIDPOINTS
     max_length: float | None = None
+    min_frequency: float | None = None
 
     #: The problem's objective (read by the NLPs' list of binding constraints).
     objective = "cycle"
@@ -281,6 +289,7 @@ class CycleProblem(_ProblemBase):
             if "L1" not in vary and "L2" not in vary:
                 raise InvalidInputError("max_length: L1 + L2 is fixed (neither L1 nor L2 varies)")
             object.__setattr__(self, "max_length", cap)
+        self._check_min_frequency()
 
     def tool_paths(self) -> list:
         """The standard cycle (:func:`hybrid5.optim.paths.standard_cycle`) at each centre."""
@@ -291,4 +300,4 @@ class CycleProblem(_ProblemBase):
                 "workspace": self.workspace.as_dict(), "k_min": self.k_min,
                 "vary": list(self.vary), "bounds": {k: list(v) for k, v in self.bounds.items()},
                 "centres": [list(c) for c in self.centres], "n_gridpoints": self.n_gridpoints,
-                "max_length": self.max_length}
+                "max_length": self.max_length, "min_frequency": self.min_frequency}

@@ -21,7 +21,9 @@ from .common import CliError, JsonOption, exit_on_error, help_text, json_text, w
     (cycle_time,length). The epsilon-constraint sweep of the cycle NLP (IPOPT, each level
     warm-started from its neighbour, two chains on Dask) over --levels, its designs re-timed by
     the verified TOPP, cross-checked by NSGA-II (--population, --generations; 0 generations:
-    none) on the same Dask cluster.
+    none) on the same Dask cluster, seeded with the front's anchors, timed on --population-
+    gridpoints and its final feasible designs re-timed like the front. --f-min HZ: every front
+    and population design's first natural frequency >= HZ on every sample of its cylinder.
 
     Writes DIR/designs/front-NN.toml (each front design, loadable with --design),
     DIR/front.csv, DIR/front.nc, DIR/population.csv, DIR/summary.json and DIR/pareto.png.
@@ -46,9 +48,14 @@ def pareto(
                                         help="Base design.")] = "wu2017",
     gridpoints: Annotated[int, typer.Option("--gridpoints",
                                             help="NLP gridpoints per centre.")] = 40,
-    population: Annotated[int, typer.Option("--population", help="NSGA-II population.")] = 40,
+    population: Annotated[int, typer.Option("--population", help="NSGA-II population.")] = 32,
     generations: Annotated[int, typer.Option(
-        "--generations", help="NSGA-II generations (0: no cross-check).")] = 15,
+        "--generations", help="NSGA-II generations (0: no cross-check).")] = 6,
+    population_gridpoints: Annotated[int, typer.Option(
+        "--population-gridpoints", help="Verified-TOPP gridpoints inside NSGA-II's loop.")] = 60,
+    f_min: Annotated[float | None, typer.Option(
+        "--f-min", metavar="HZ", help="Lowest first natural frequency of every design (Hz).")
+    ] = None,
     scheduler: Annotated[str | None, typer.Option(
         "--scheduler", metavar="ADDR", help="Dask scheduler (default: a local cluster).")] = None,
     workers: Annotated[int, typer.Option("--workers", help="Local Dask workers.")] = 2,
@@ -62,7 +69,8 @@ def pareto(
             design=design, workspace=tuple(workspace), k_min=kmin,
             vary=tuple(v.strip() for v in vary.split(",") if v.strip()),
             levels=None if levels is None else _levels(levels), n_gridpoints=gridpoints,
-            population=population, generations=generations)
+            population=population, generations=generations,
+            population_gridpoints=population_gridpoints, min_frequency=f_min)
         config.problem()  # validates the problem before any work
         out.mkdir(parents=True, exist_ok=True)
         if not out.is_dir():
