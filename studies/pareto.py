@@ -420,6 +420,7 @@ def _front_table(study: ParetoStudy):
 
     vary = study.config.vary
     front = study.front
+    base = study.config.problem()
     data = {"level": ("point", [p.level for p in front], {"units": "m"}),
             "cycle_time_nlp": ("point", [p.cycle_time for p in front], {"units": "s"}),
             "cycle_time": ("point", study.front_timed, {"units": "s", "long_name":
@@ -428,6 +429,9 @@ def _front_table(study: ParetoStudy):
             "length": ("point", [p.length for p in front], {"units": "m"}),
             "iterations": ("point", [p.iterations for p in front]),
             "warm": ("point", [int(p.warm) for p in front]),
+            "first_frequency": ("point", [_first_frequency(study.config, base, p) for p in front],
+                                {"units": "Hz", "long_name": "lowest first natural frequency on "
+                                 "the cylinder's samples"}),
             "active": ("point", ["; ".join(p.active) for p in front])}
     for n in vary:
         data[n] = ("point", [p.values[n] for p in front], {"units": "-" if n == "gear" else "m"})
@@ -436,6 +440,13 @@ def _front_table(study: ParetoStudy):
                                                        "largest domination by NSGA-II"})
     return xr.Dataset(data, attrs={"objectives": ",".join(study.config.objectives),
                                    "design": study.config.design})
+
+
+def _first_frequency(config: ParetoConfig, base: sy.CycleProblem, point: pf.FrontPoint) -> float:
+    """Lowest first natural frequency (Hz) of a front design on its level's samples."""
+    pb = pf.level_problem(base, config.imposed, point.level)
+    robot = Robot(sy.design_with(pb.design, pb.with_base(point.values)))
+    return float(Stiffness(robot).frequencies(robot.ik(pb.workspace.samples(1)))[:, 0].min())
 
 
 def write_pareto(study: ParetoStudy, out_dir: str | Path, *, write) -> dict[str, Path]:
@@ -504,7 +515,9 @@ def plot_front(study: ParetoStudy, path: str | Path) -> Path:
     verdict = "" if study.passed is None else (
         f"; no IPOPT point dominated by > {100 * cfg.tolerance:g} % "
         if study.passed else f"; some IPOPT point dominated by > {100 * cfg.tolerance:g} %")
-    ax.set_title(f"Co-design front: cycle time vs {label[cfg.imposed]}{verdict}", fontsize=10)
+    held = "" if cfg.min_frequency is None else f", every f1 >= {cfg.min_frequency:g} Hz"
+    ax.set_title(f"Co-design front: cycle time vs {label[cfg.imposed]}{held}{verdict}",
+                 fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     fig.tight_layout()

@@ -60,6 +60,32 @@ def test_warm_chain_agrees_with_cold_solves_and_is_monotone():
     assert chain[1].iterations < cold.stats.iterations
 
 
+@pytest.mark.slow
+def test_frequency_constraint_binds_on_the_front():
+    """min_frequency above the unconstrained optimum's first frequency: every level's optimum
+    has f_1 >= f_min by numpy's Stiffness (it binds: within 0.1 %), and costs cycle time."""
+    from hybrid5.kinematics import Robot
+    from hybrid5.kinematics.stiffness import Stiffness
+
+    def chain(f_min):
+        pb = sy.CycleProblem(WU, sy.PrescribedCylinder(0.3, 0.2, -0.70),
+                             vary=("R-r", "L1", "gear"), n_gridpoints=10, min_frequency=f_min)
+        return pb, pf.epsilon_chain(pb, "workspace_radius", [0.3, 0.32], keep_results=True)
+
+    def first(pb, p):
+        robot = Robot(p.result.design)
+        poses = pf.level_problem(pb, "workspace_radius", p.level).workspace.samples(1)
+        return Stiffness(robot).frequencies(robot.ik(poses))[:, 0].min()
+
+    free_pb, free = chain(None)
+    f_min = 1.05 * max(first(free_pb, p) for p in free)
+    pb, held = chain(f_min)
+    assert [p.success for p in held] == [True, True]
+    for p, q in zip(held, free, strict=True):
+        assert f_min * (1 - 1e-6) <= first(pb, p) <= f_min * 1.001
+        assert p.cycle_time >= q.cycle_time * (1 - 1e-9)
+
+
 def test_config_refuses_bad_objectives():
     from hybrid5.studies.pareto import ParetoConfig
 
@@ -67,6 +93,10 @@ def test_config_refuses_bad_objectives():
         ParetoConfig(objectives=("workspace_radius", "cycle_time"))
     with pytest.raises(InvalidInputError, match="levels"):
         ParetoConfig(levels=(0.3,))
+    with pytest.raises(InvalidInputError, match="population_gridpoints = 5"):
+        ParetoConfig(population_gridpoints=5)
+    with pytest.raises(InvalidInputError, match=r"min_frequency = -3\.0 Hz: must be > 0"):
+        ParetoConfig(min_frequency=-3.0).problem()
 
 
 def _check_study(study, tmp_path, n_min):
@@ -146,7 +176,8 @@ def test_cli_refuses_bad_input_before_any_work(tmp_path):
     for args, message in ((["--objectives", "cycle_time,motor_torque"], "objective 'motor_torque'"),
                           (["--objectives", "cycle_time,workspace_radius,length"],
                            "three or more objectives are not implemented"),
-                          (["--levels", "0.2:0.3:x"], "--levels")):
+                          (["--levels", "0.2:0.3:x"], "--levels"),
+                          (["--f-min", "0"], "min_frequency = 0.0 Hz")):
         done = runner.invoke(app, ["pareto", *args, "--out", str(out)])
         assert done.exit_code == 2, done.output
         assert message in done.output
