@@ -131,7 +131,8 @@ def test_small_front_with_its_population_cross_check(tmp_path):
 @pytest.mark.slow
 def test_default_front_has_30_designs_undominated_by_nsga2(tmp_path):
     """The issue's front: >= 30 non-dominated designs for (cycle time, radius), no IPOPT point
-    dominated by more than 0.5 % by NSGA-II's population (all timed by the verified TOPP)."""
+    dominated by more than 0.5 % by NSGA-II's population (all timed by the verified TOPP); the
+    defaults (32 x 6) took 4 min wall on 2 workers here (docs/pareto.md)."""
     from hybrid5.studies.pareto import ParetoConfig, run_pareto
 
     _check_study(run_pareto(ParetoConfig()), tmp_path, 30)
