@@ -179,7 +179,7 @@ def test_cli_identify_writes_a_loadable_design(tmp_path, log, truth, base):
     assert not out2.exists()
     r = CliRunner().invoke(app, ["identify", "--in", str(path), "--out", str(tmp_path / "x.csv")])
     assert r.exit_code == 2
-    assert "expected a .toml file" in r.output
+    assert "ending in .toml" in r.output
 
 
 @pytest.fixture(scope="module")

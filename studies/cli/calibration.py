@@ -29,6 +29,7 @@ from .common import (
     CliError,
     DesignOption,
     Units,
+    check_output_file,
     exit_on_error,
     help_text,
     load_robot,
@@ -47,12 +48,6 @@ def read_measurements(path: Path):
     """
     table = read_csv_table(path, cal.MEASUREMENT_COLUMNS, Units())
     return table[:, :5], table[:, 5:]
-
-
-def _output(path: Path, option: str) -> Path:
-    if not path.parent.is_dir():
-        raise CliError(f"{option}: output folder {str(path.parent)!r} does not exist")
-    return path
 
 
 @app.command(help=help_text(
@@ -77,9 +72,9 @@ def calibrate(
         show_default=False)] = None,
 ) -> None:
     with exit_on_error("calibrate"):
-        _output(out, "--out")
+        check_output_file(out, "--out")
         if report is not None:
-            _output(report, "--report")
+            check_output_file(report, "--report")
         nominal = load_robot(design).design
         joints, tips = read_measurements(measurements)
         study = cal.run_calibration(nominal, joints, tips, noise=noise, folds=folds)
@@ -112,7 +107,7 @@ def calibration_poses(
     seed: Annotated[int, typer.Option(help="Seed of the candidates.")] = 0,
 ) -> None:
     with exit_on_error("calibration-poses"):
-        _output(out, "--out")
+        check_output_file(out, "--out")
         if not (noise > 0 and noise < 1):
             raise CliError(f"--noise = {noise!r}: must be in (0, 1) m")
         plan = cal.plan_measurements(load_robot(design).design, n, criterion=criterion,
@@ -145,7 +140,7 @@ def tolerance(
     quiet: QuietOption = False,
 ) -> None:
     with exit_on_error("tolerance"):
-        _output(out, "--out")
+        check_output_file(out, "--out")
         if plots_dir is not None and not plots_dir.is_dir():
             raise CliError(f"--plots: folder {str(plots_dir)!r} does not exist")
         nominal = load_robot(design).design

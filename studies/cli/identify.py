@@ -18,20 +18,19 @@ from hybrid5.optim.status import SolverError
 
 from ..trajectory_file import Trajectory, read_trajectory, write_trajectory
 from . import app
-from .common import EXIT_CODES_HELP, CliError, DesignOption, exit_on_error, help_text, load_robot
+from .common import (
+    EXIT_CODES_HELP,
+    CliError,
+    DesignOption,
+    check_output_file,
+    exit_on_error,
+    help_text,
+    load_robot,
+)
 from .topp import EXIT_SOLVER
 
 #: Columns printed per base parameter.
 _TABLE = "{name:<26} {unit:<10} {wls:>12} {se:>10} {consistent:>12}"
-
-
-def _check_out(path: Path, suffix: str, option: str) -> Path:
-    path = Path(path)
-    if path.suffix != suffix:
-        raise CliError(f"{option} {str(path)!r}: expected a {suffix} file")
-    if not path.parent.is_dir():
-        raise CliError(f"{option} {str(path)!r}: the folder {str(path.parent)!r} does not exist")
-    return path
 
 
 def identify_command(
@@ -61,8 +60,8 @@ def identify_command(
     with the prior design's geometry, limits and motors (docs/identification.md).
     """
     with exit_on_error("identify"):
-        out = _check_out(outfile, ".toml", "--out")
-        report = None if summary is None else _check_out(summary, ".json", "--summary")
+        out = check_output_file(outfile, "--out", suffix=".toml")
+        report = None if summary is None else check_output_file(summary, "--summary", suffix=".json")
         names = None if unknown is None else [n.strip() for n in unknown.split(",") if n.strip()]
         if names is not None:
             bad = [n for n in names if n not in PARAMETER_NAMES]
@@ -117,7 +116,7 @@ def excite_command(
     the robot, log the torques and give the log to ``hybrid5 identify``.
     """
     with exit_on_error("excite"):
-        out = _check_out(outfile, ".csv", "--out")
+        out = check_output_file(outfile, "--out", suffix=".csv")
         for name, value in (("--period", period), ("--rate", rate)):
             if not (np.isfinite(value) and value > 0):
                 raise CliError(f"{name} {value!r}: must be a finite number > 0")
