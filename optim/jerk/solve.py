@@ -38,7 +38,7 @@ from hybrid5.kinematics.errors import InvalidInputError
 from ..limits import MotionLimits, MotionState, PathPoint
 from ..paths import JointPath
 from ..status import InaccurateSolutionWarning, InfeasibleError, SolverError, SolveStats, Status
-from ..topp import ToppResult, make_grid, topp
+from ..topp import TOPP_TOL, ToppResult, make_grid, topp
 from ..verify import VERIFY_DENSITY, VERIFY_TOL, Verification, check_motion, sample_grid
 from .nlp import GridProblem, solve_on_grid
 from .profile import JerkProfile
@@ -250,7 +250,7 @@ class JerkToppResult(ToppResult):
 def topp_jerk(joint_path: JointPath, limits: MotionLimits, *, dynamics=None,
               n_gridpoints: int = DEFAULT_JERK_GRIDPOINTS, refine: bool = True,
               max_refinements: int = MAX_REFINEMENTS, verify_density: int = VERIFY_DENSITY,
-              verify_tol: float = VERIFY_TOL, warn: bool = True, sd_start: float = 0.0,
+              verify_tol: float = TOPP_TOL, warn: bool = True, sd_start: float = 0.0,
               sd_end: float = 0.0, sdd_start: float = 0.0,
               sdd_end: float = 0.0) -> JerkToppResult:
     """Jerk-limited time-optimal motion along a joint path, by default rest to rest at zero
