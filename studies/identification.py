@@ -124,7 +124,12 @@ class IdentificationConfig:
     samples : int
         Points of the period at which the excitation's NLP checks the limits (the result is
         verified at the log rate).
+    swing_repeat : int
+        The optimised swing series run this many times per period at that fraction of its
+        amplitude (:func:`hybrid5.optim.identification.excite`).
     seed : int
+        Of the excitation's random start, the log's noise (``seed + 1``) and the held-out
+        motion (``seed + 101``).
     """
 
     design: str = "wu2017"
@@ -135,6 +140,7 @@ class IdentificationConfig:
     harmonics: int = 5
     max_iter: int = 300
     samples: int = NLP_SAMPLES
+    swing_repeat: int = 2
     seed: int = 0
 
 
@@ -207,7 +213,7 @@ def plan_excitation(config: IdentificationConfig, regressor: Regressor,
     base = base_parameters(regressor) if base is None else base
     return excite(regressor, base, harmonics=config.harmonics, period=config.period,
                   rate=config.rate, seed=config.seed, max_iter=config.max_iter,
-                  samples=config.samples)
+                  samples=config.samples, swing_repeat=config.swing_repeat)
 
 
 def run_identification(config: IdentificationConfig = IdentificationConfig(), *,

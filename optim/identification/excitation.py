@@ -23,6 +23,14 @@ so IPOPT minimises :math:`\log\mathrm{tr}(G^{-1})` (A-optimal design of the norm
 regressor) subject to the pose box, the joint speed and torque limits of the prior design with a
 margin, at :data:`NLP_SAMPLES` points of the period; the result is verified at the log rate by
 the project's verification (:func:`hybrid5.optim.verify.check_motion`).
+
+The swing's torques are a small fraction of its limit, so its rows carry little signal against
+noise proportional to the limit. With ``swing_repeat = r > 1`` the optimised swing series is run
+:math:`r` times per period at :math:`1/r` of its amplitude,
+:math:`\alpha(t) \leftarrow \alpha_0 + (\alpha(rt) - \alpha_0)/r` (harmonic :math:`k` moved to
+:math:`rk`; the rest conditions still hold): the same peak swing speed, :math:`r` times its speed
+reversals and acceleration, which determines the swing's inertia and its Coulomb friction better
+on motions faster than the log. The result is then verified like any other.
 """
 
 from __future__ import annotations
@@ -42,13 +50,15 @@ from ..verify import Verification, check_motion
 from .base import BaseParameters
 from .estimate import log_condition
 
-__all__ = ["DEFAULT_BOX", "NLP_SAMPLES", "ExcitationResult", "FourierTrajectory", "excite",
-           "random_fourier"]
+__all__ = ["DEFAULT_BOX", "NLP_SAMPLES", "SWING", "ExcitationResult", "FourierTrajectory", "excite",
+           "random_fourier", "repeat_axis"]
 
 #: Pose box (x, y, z in m; alpha, beta in rad) of the excitation, inside wu2017's workspace.
 DEFAULT_BOX = ((-0.18, 0.18), (-0.18, 0.18), (-0.98, -0.80), (-1.4, 1.4), (-3.0, 3.0))
 #: Samples of the period at which the NLP evaluates the regressor and the limits.
 NLP_SAMPLES = 30
+#: Index of the swing angle alpha in the pose (x, y, z, alpha, beta).
+SWING = 3
 
 
 @dataclass(frozen=True)
@@ -161,6 +171,21 @@ class ExcitationResult(SolveResult):
         return out
 
 
+def repeat_axis(trajectory: FourierTrajectory, axis: int, r: int) -> FourierTrajectory:
+    r"""``trajectory`` with pose coordinate ``axis`` run ``r`` times per period at ``1/r`` of its
+    amplitude about the centre: :math:`X_j(t) \leftarrow X_{0,j} + (X_j(rt) - X_{0,j})/r`, its
+    harmonic :math:`k` moved to :math:`rk` (``r H`` harmonics; the others' extra ones zero).
+    The peak rate of that coordinate is unchanged, its acceleration ``r`` times larger."""
+    if r == 1:
+        return trajectory
+    h = trajectory.harmonics
+    a, b = np.zeros((5, r * h)), np.zeros((5, r * h))
+    a[:, :h], b[:, :h] = trajectory.a, trajectory.b
+    a[axis], b[axis] = 0.0, 0.0
+    a[axis, r - 1::r], b[axis, r - 1::r] = trajectory.a[axis] / r, trajectory.b[axis] / r
+    return FourierTrajectory(trajectory.centre, a, b, trajectory.period)
+
+
 def _column_norms(regressor, base, trajectory, samples) -> np.ndarray:
     """Column lengths (nb,) of the torque-limit-weighted base regressor at ``samples`` points."""
     t = np.arange(samples) * trajectory.period / samples
@@ -182,7 +207,7 @@ def trajectory_condition(regressor: Regressor, base: BaseParameters, trajectory,
 def excite(regressor: Regressor, base: BaseParameters, *, box=DEFAULT_BOX, harmonics: int = 5,
            period: float = 4.0, rate: float = 250.0, margin: float = 0.85, seed: int = 0,
            max_iter: int = 300, tol: float = 1e-3, samples: int = NLP_SAMPLES,
-           limits: MotionLimits | None = None) -> ExcitationResult:
+           limits: MotionLimits | None = None, swing_repeat: int = 1) -> ExcitationResult:
     r"""An excitation trajectory: the series that minimises the regressor's condition number.
 
     Parameters
@@ -212,6 +237,9 @@ def excite(regressor: Regressor, base: BaseParameters, *, box=DEFAULT_BOX, harmo
         is a relative change of the condition measure of about 0.1 %).
     limits : MotionLimits, optional
         Verified limits (default the design's torque and speed limits).
+    swing_repeat : int
+        :math:`r`: the swing's optimised series run ``r`` times per period at ``1/r`` of its
+        amplitude (module notes); 1 leaves it as optimised.
 
     Returns
     -------
@@ -231,6 +259,8 @@ def excite(regressor: Regressor, base: BaseParameters, *, box=DEFAULT_BOX, harmo
         raise InvalidInputError(f"margin = {margin!r}: must be in (0, 1]")
     if harmonics < 2:
         raise InvalidInputError(f"harmonics = {harmonics!r}: must be >= 2 (rest at both ends)")
+    if int(swing_repeat) != swing_repeat or swing_repeat < 1:
+        raise InvalidInputError(f"swing_repeat = {swing_repeat!r}: must be a whole number >= 1")
     dyn: Dynamics = regressor.dynamics
     drives = dyn.design.drives
     stats = SolveStats(solver="ipopt")
@@ -278,6 +308,7 @@ def excite(regressor: Regressor, base: BaseParameters, *, box=DEFAULT_BOX, harmo
     n5 = 5 * harmonics
     trajectory = FourierTrajectory(start.centre, wopt[:n5].reshape(5, harmonics, order="F"),
                                    wopt[n5:].reshape(5, harmonics, order="F"), float(period))
+    trajectory = repeat_axis(trajectory, SWING, int(swing_repeat))
     with stats.timer("verify"):
         cond, times, motion = trajectory_condition(regressor, base, trajectory, rate)
         cond0, _, _ = trajectory_condition(regressor, base, start, rate)
