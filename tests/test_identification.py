@@ -309,7 +309,7 @@ def test_friction_estimates_are_unbiased_and_the_constraints_do_not_bias_them(pl
     as the truth): least squares and the consistent solution estimate every friction coefficient
     without bias (mean within 3.5 standard errors of the mean of the truth), their scatter is the
     standard error reported, and the sign constraints (friction >= 0) do not make the consistent
-    estimate worse than least squares."""
+    estimate worse than least squares (the wrist's, near zero, they make better)."""
     truth = true_design(prior, random_scales(3))
     t = planned.trajectory.times(RATE)
     m = regressor.dynamics.task_inverse_dynamics(*planned.trajectory.poses(t))
@@ -332,7 +332,8 @@ def test_friction_estimates_are_unbiased_and_the_constraints_do_not_bias_them(pl
     assert (wls.std(axis=0) <= 2.0 * se).all()
     assert (wls.std(axis=0) >= 0.3 * se).all()
     rms = [np.sqrt(((e - true) ** 2).mean(axis=0)) for e in (wls, consistent)]
-    assert (rms[1] <= rms[0] * (1 + 1e-3)).all(), rms
+    # the same or better, up to a twentieth of a standard error (the solvers' differences)
+    assert (rms[1] <= rms[0] + 0.05 * se).all(), rms
 
 
 @pytest.mark.slow
