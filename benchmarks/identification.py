@@ -12,6 +12,9 @@ held-out RMS error over the peak torque per joint for each robot (identified and
 and median over the robots, the swing's Coulomb friction (least squares with its standard error,
 consistent, truth) and the Cramer-Rao floor ``sigma / sqrt(N)`` of any unbiased estimate of it.
 ``--random`` adds the random Fourier series IPOPT starts from, for the same robots.
+``--draws K --draw-robots 0,3,8`` repeats the identification of those robots with ``K`` fresh
+noise draws on the same MuJoCo log and held-out motion: how often the swing is above 2 % for
+one robot, which a single draw per robot cannot say.
 """
 
 from __future__ import annotations
@@ -24,13 +27,17 @@ import numpy as np
 from hybrid5.kinematics import Design, Robot
 from hybrid5.kinematics.design import JOINT_NAMES
 from hybrid5.kinematics.dynamics import Dynamics
+from hybrid5.kinematics.mjcf import MujocoModel
 from hybrid5.kinematics.regressor import Regressor, standard_parameters
-from hybrid5.optim.identification import base_parameters
+from hybrid5.optim.identification import base_parameters, identify
 from hybrid5.studies.identification import (
     IdentificationConfig,
+    held_out_motion,
     plan_excitation,
     random_scales,
     run_identification,
+    simulated_log,
+    true_design,
 )
 
 
@@ -38,11 +45,32 @@ def _row(label: str, values) -> str:
     return f"  {label:<22}" + "".join(f"{100 * v:8.2f}" for v in values)
 
 
+def noise_draws(config, planned, reg, base, robot: int, draws: int) -> np.ndarray:
+    """Held-out RMS error / peak (draws, 5) of robot ``robot`` over ``draws`` noise draws."""
+    truth = true_design(reg.dynamics.design, random_scales(robot))
+    model = MujocoModel(truth)
+    log = simulated_log(model, reg.dynamics, planned.trajectory, config.rate, 0.0, 0)
+    held = simulated_log(model, reg.dynamics, held_out_motion(IdentificationConfig(seed=robot)),
+                         config.rate, 0.0, 0)
+    sigma = config.noise * truth.drives.peak_torque
+    true = held["tau_true"]
+    out = []
+    for draw in range(draws):
+        noise = np.random.default_rng(1000 + draw).normal(size=log["tau"].shape) * sigma
+        res = identify(reg, log["q"], log["qd"], log["qdd"], log["tau"] + noise, base=base)
+        pred = Dynamics(Robot(res.design), jit=False).inverse_dynamics(held["q"], held["qd"],
+                                                                       held["qdd"])
+        out.append(np.sqrt(((pred - true) ** 2).mean(axis=0)) / np.abs(true).max(axis=0))
+    return np.array(out)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--robots", type=int, default=12)
     parser.add_argument("--samples", type=int, default=IdentificationConfig().samples)
     parser.add_argument("--random", action="store_true", help="also the random Fourier series")
+    parser.add_argument("--draws", type=int, default=0, help="noise draws per robot of --draw-robots")
+    parser.add_argument("--draw-robots", default="0,3,8")
     args = parser.parse_args()
     config = IdentificationConfig(samples=args.samples)
     prior = Design.load(config.design)
@@ -109,6 +137,12 @@ def main() -> None:
           f"{np.sqrt(((c[:, 2] - c[:, 3]) ** 2).mean()):.4f}")
     print(f"Cramer-Rao floor of any unbiased estimate, sigma / sqrt(N) = {sigma:.3f} / "
           f"sqrt({t.size}) = {sigma / np.sqrt(t.size):.4f} N m")
+
+    for robot in [int(r) for r in args.draw_robots.split(",")] if args.draws else []:
+        e = 100 * noise_draws(config, planned, reg, base, robot, args.draws)[:, 3]
+        print(f"robot {robot}, {args.draws} noise draws: swing median {np.median(e):.2f} %, worst "
+              f"{e.max():.2f} %, above 2 % in {np.count_nonzero(e > 2)}, above 1 % in "
+              f"{np.count_nonzero(e > 1)}")
 
 
 if __name__ == "__main__":
