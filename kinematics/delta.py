@@ -21,13 +21,13 @@ import math
 import numpy as np
 
 from . import ops as op
-from . import wrist
 
 #: Azimuths of the three arms (rad), fixed by the conventions.
 ARM_AZIMUTHS = (0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0)
 ARM_DIRECTIONS = tuple((math.cos(phi), math.sin(phi)) for phi in ARM_AZIMUTHS)
-#: Rows per block of :func:`ik_blocks`: its ~10 temporaries of this size stay in L2 cache.
-IK_BLOCK = 8192
+#: Rows per block of :func:`ik_blocks`: its 15 buffers of this size (2 MB) stay in L2/L3 cache;
+#: 16384 measured 5-10 % faster than 8192 (fewer numpy calls per pose).
+IK_BLOCK = 16384
 
 
 def arm_frame_coordinates(p, arm: int, offset):
@@ -90,8 +90,9 @@ def arm_angle(a, e, b, L1, L2, *, elbow_out: bool = True):
     Shared by the ideal arms (:func:`arm_ik`) and the as-built ones
     (:func:`hybrid5.kinematics.as_built.arm_angles`), each with its own ``L1``, ``L2``.
     """
-    k = (L1**2 + a**2 + b**2 + e**2 - L2**2) / (2.0 * L1)
-    ratio = k / op.sqrt(a**2 + b**2)
+    rho2 = a**2 + b**2  # grouped so that the numpy fast path (arm_angles_met) reuses it
+    k = (rho2 + e**2 + (L1**2 - L2**2)) / (2.0 * L1)
+    ratio = k / op.sqrt(rho2)
     psi0 = op.atan2(-a, -b)
     theta = psi0 + op.asin(ratio) if elbow_out else psi0 + math.pi - op.asin(ratio)
     return theta, ratio
@@ -105,8 +106,10 @@ def arm_angles(p, offset, L1, L2, *, elbow_out: bool = True):
 def ik_blocks(rows, design, tol, *, elbow_out: bool = True):
     """Inverse kinematics of an ideal design and its verdict, in blocks of :data:`IK_BLOCK` rows.
 
-    :func:`hybrid5.kinematics.wrist.platform_from_tip`, then :func:`arm_angles_met` on each
-    block, so that the temporaries stay in cache; the swing range checked as in
+    Each block is copied once into contiguous columns (numpy's SIMD loops need them), the
+    platform centre is :func:`hybrid5.kinematics.wrist.platform_from_tip` written in place
+    (``P - l a(α) = (x + l sin α, y, z + l cos α)``: negating a product is exact, so the bits
+    are the same), then :func:`arm_angles_met`; the swing range is checked as in
     :func:`hybrid5.kinematics.robot.reachability_margins`. The fast path of
     :meth:`hybrid5.kinematics.Robot.ik`, bit-identical to its full path.
 
@@ -127,33 +130,56 @@ def ik_blocks(rows, design, tol, *, elbow_out: bool = True):
     met : (N,) bool array
         The row is reachable.
     """
+    n = rows.shape[0]
     joints = np.empty_like(rows)
-    joints[:, 3:] = rows[:, 3:]
-    met = np.empty(rows.shape[0], dtype=bool)
+    met = np.empty(n, dtype=bool)
     g, limits = design.geometry, design.limits
+    size = min(IK_BLOCK, n)
+    block = np.empty((8, size))  # x y z alpha beta (the platform centre in place), theta 1-3
+    worst, trig = np.empty(size), np.empty(size)
+    work = tuple(np.empty(size) for _ in range(5))
     with np.errstate(all="ignore"):  # unreachable rows become NaN angles and fail
-        for lo in range(0, rows.shape[0], IK_BLOCK):
-            cols = rows[lo:lo + IK_BLOCK].T
-            p = wrist.platform_from_tip(cols[:3], cols[3], g.L3, g.tool_length)
-            ok = met[lo:lo + IK_BLOCK]
-            np.greater_equal(cols[3] - limits.alpha_min, -tol, out=ok)
-            ok &= limits.alpha_max - cols[3] >= -tol
-            arm_angles_met(p, g.delta_offset, g.L1, g.L2, limits, tol, elbow_out=elbow_out,
-                           out=(joints[lo:lo + IK_BLOCK].T[:3], ok))
+        for lo in range(0, n, IK_BLOCK):
+            m = min(IK_BLOCK, n - lo)
+            cols = block[:, :m]
+            np.copyto(cols[:5], rows[lo:lo + m].T)
+            x, y, z, alpha = cols[:4]
+            w, s = worst[:m], trig[:m]
+            np.subtract(alpha, limits.alpha_min, out=w)  # the swing range first, as the
+            np.subtract(limits.alpha_max, alpha, out=s)  # smallest margin (NaN-propagating)
+            np.minimum(w, s, out=w)
+            np.sin(alpha, out=s)
+            s *= g.tool_length
+            x += s
+            np.cos(alpha, out=s)
+            s *= g.tool_length
+            z += s
+            z += g.L3
+            arm_angles_met((x, y, z), g.delta_offset, g.L1, g.L2, limits, tol,
+                           elbow_out=elbow_out, out=(cols[5:], met[lo:lo + m]),
+                           worst=w, work=tuple(b[:m] for b in work))
+            out, ok = joints[lo:lo + m], met[lo:lo + m]
+            for k, row in enumerate((5, 6, 7, 3, 4)):  # by column: faster than one .T copy
+                out[:, k] = cols[row]
             if not ok.all():
-                joints[lo:lo + IK_BLOCK][~ok] = np.nan
+                out[~ok] = np.nan
     return joints, met
 
 
-def arm_angles_met(p, offset, L1, L2, limits, tol, *, elbow_out: bool = True, out=None):
+def arm_angles_met(p, offset, L1, L2, limits, tol, *, elbow_out: bool = True, out=None,
+                   worst=None, work=None):
     r"""Numpy fast path of :func:`arm_angles` with the verdict of the per-arm margins.
 
     The same floating-point operations in the same order as :func:`arm_ik` and the per-arm
-    margins of :func:`hybrid5.kinematics.robot.reachability_margins` (assembly
-    :math:`1 - |K/\rho|`, drive range, cone :math:`\sin(\mathrm{cone}) - |h_i\cdot p|/L_2`),
-    so the angles are bit-identical; but computed in place in a few reused ``(N,)`` buffers,
-    :math:`b^2 = z_0^2` once for the three arms, and each margin reduced at once to the
-    verdict ``margin >= -tol`` (NaN fails) instead of being kept.
+    margins of :func:`hybrid5.kinematics.robot.reachability_margins` (drive range, cone
+    :math:`\sin(\mathrm{cone}) - |h_i\cdot p|/L_2`), so the angles are bit-identical, but in
+    place in a few reused ``(N,)`` buffers: :math:`b^2 = z_0^2` and :math:`-b` once for the
+    three arms, :math:`-a = (R - r) - (c x + s y)` directly (negation is exact; arm 1 has
+    :math:`c = 1, s = 0`, so :math:`-a = (R - r) - x` and :math:`e = y` exactly), and the
+    margins reduced to their running minimum (``np.minimum`` keeps NaN) compared once with
+    ``-tol``. The assembly margin :math:`1 - |K/\rho| \ge -tol` is not
+    evaluated: where :math:`|K/\rho| > 1` (or it is NaN) ``arcsin`` gives NaN, so the drive
+    range fails anyway, and where :math:`|K/\rho| \le 1` it holds; the verdict is the same.
 
     Parameters
     ----------
@@ -166,61 +192,64 @@ def arm_angles_met(p, offset, L1, L2, limits, tol, *, elbow_out: bool = True, ou
     tol : float
         Allowed negative margin.
     out : tuple (thetas, met), optional
-        Where to write the result: a (3, N) float array (rows may be strided views) and an
-        (N,) bool array already holding the verdict of other conditions (it is and-ed in).
+        Where to write the result: a (3, N) float array and an (N,) bool array.
+    worst : (N,) float array, optional
+        The smallest margin of other conditions (rad or -, NaN where failed); it is lowered in
+        place to the smallest of all. Default: no other condition.
+    work : tuple of 5 (N,) float arrays, optional
+        Scratch buffers (default: allocated here).
 
     Returns
     -------
     thetas : (3, N) array
         Drive angles (rad), NaN where an arm does not assemble.
     met : (N,) bool array
-        Every per-arm margin is ``>= -tol`` (and ``met`` was true on entry).
+        Every margin (these and those in ``worst``) is ``>= -tol``.
     """
-    x, y, b = p
-    bb, nb = b * b, np.negative(b)
+    x, y, z = p
+    shape = np.shape(x)
+    thetas, met = (np.empty((3, *shape)), np.empty(shape, dtype=bool)) if out is None else out
+    worst = np.full(shape, np.inf) if worst is None else worst
+    na, e, rho2, ratio, t = (np.empty(shape) for _ in range(5)) if work is None else work
+    bb, nb = np.multiply(z, z), np.negative(z)
     sin_cone = np.sin(limits.cone)  # as op.sin in reachability_margins (numpy's, not libm's)
-    a, e, t, ratio = (np.empty_like(x) for _ in range(4))
-    thetas, met = (np.empty((3, *x.shape)), np.ones(x.shape, dtype=bool)) if out is None else out
-    ok = np.empty(x.shape, dtype=bool)
-
-    def require(margin):
-        np.greater_equal(margin, -tol, out=ok)
-        met.__iand__(ok)
-
-    for (c, s), theta in zip(ARM_DIRECTIONS, thetas, strict=True):
-        np.multiply(c, x, out=a)  # a = c x + s y - offset, e = -s x + c y (arm_frame_coordinates)
-        np.multiply(s, y, out=t)
-        a += t
-        a -= offset
-        np.multiply(-s, x, out=e)
-        np.multiply(c, y, out=t)
-        e += t
-        np.multiply(a, a, out=ratio)  # k = (L1^2 + a^2 + b^2 + e^2 - L2^2) / (2 L1) (arm_angle)
-        ratio += L1**2
-        ratio += bb
-        np.multiply(e, e, out=t)
-        ratio += t
-        ratio -= L2**2
+    for arm, ((c, s), theta) in enumerate(zip(ARM_DIRECTIONS, thetas, strict=True)):
+        if arm == 0:  # c = 1, s = 0 exactly (arm_frame_coordinates)
+            np.subtract(offset, x, out=na)
+            ee = y
+        else:
+            np.multiply(c, x, out=na)  # -a = offset - (c x + s y), e = -s x + c y
+            np.multiply(s, y, out=t)
+            na += t
+            np.subtract(offset, na, out=na)
+            np.multiply(-s, x, out=e)
+            np.multiply(c, y, out=t)
+            e += t
+            ee = e
+        np.multiply(na, na, out=rho2)  # k = (a^2 + b^2 + e^2 + (L1^2 - L2^2)) / (2 L1)
+        rho2 += bb  # (arm_angle)
+        np.multiply(ee, ee, out=t)
+        np.add(rho2, t, out=ratio)
+        ratio += L1**2 - L2**2
         ratio /= 2.0 * L1
-        np.multiply(a, a, out=t)
-        t += bb
-        np.sqrt(t, out=t)
-        ratio /= t  # K / rho
-        np.negative(a, out=a)
-        np.arctan2(a, nb, out=a)  # psi0
+        np.sqrt(rho2, out=rho2)
+        ratio /= rho2  # K / rho
+        np.arctan2(na, nb, out=na)  # psi0
         np.arcsin(ratio, out=t)
         if elbow_out:
-            np.add(a, t, out=theta)
+            np.add(na, t, out=theta)
         else:
-            a += math.pi
-            np.subtract(a, t, out=theta)
-        np.abs(ratio, out=t)
-        require(np.subtract(1.0, t, out=t))
-        require(np.subtract(theta, limits.theta_min, out=t))
-        require(np.subtract(limits.theta_max, theta, out=t))
-        np.abs(e, out=t)
+            na += math.pi
+            np.subtract(na, t, out=theta)
+        np.subtract(theta, limits.theta_min, out=t)
+        np.minimum(worst, t, out=worst)
+        np.subtract(limits.theta_max, theta, out=t)
+        np.minimum(worst, t, out=worst)
+        np.abs(ee, out=t)
         t /= L2
-        require(np.subtract(sin_cone, t, out=t))
+        np.subtract(sin_cone, t, out=t)
+        np.minimum(worst, t, out=worst)
+    np.greater_equal(worst, -tol, out=met)
     return thetas, met
 
 
