@@ -42,11 +42,15 @@ import numpy as np
 
 from .files import write_json
 
-__all__ = ["BATCH_LOOP", "FLAGS", "CompiledFunction", "HotFunction", "batch_source", "cache_dir",
-           "compile_enabled", "compiler", "load"]
+__all__ = ["BATCH_LOOP", "FLAGS", "LIBRARY_FLAGS", "CompiledFunction", "HotFunction", "batch_source",
+           "cache_dir", "cached_library", "compile_enabled", "compiler", "load"]
 
 #: Flags of every cached build (part of the key).
 FLAGS = ("-O2", "-shared", "-fPIC")
+#: Flags of :func:`cached_library` by default: the co-design NLP's generated C (~4 MB, one
+#: function of ~70 000 lines) builds in ~6 CPU s unoptimised against ~50 with ``-O1``, for a
+#: solve only ~0.5 s slower (docs/synthesis.md, "Speed").
+LIBRARY_FLAGS = ("-O0", "-shared", "-fPIC")
 
 _C_REAL_P = ctypes.POINTER(ctypes.c_double)
 _lock = threading.Lock()
@@ -237,17 +241,17 @@ def _load_entry(function, library: Path, record: Path, symbol: str) -> CompiledF
 
 
 def _build(source: str, cc: list[str], folder: Path, library: Path, record: Path,
-           symbol: str) -> None:
+           symbol: str, *, flags: tuple[str, ...] = FLAGS) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as tmp:
         src = Path(tmp) / f"{symbol}.c"
         src.write_text(source)
         out = Path(tmp) / library.name
-        subprocess.run([*cc, *FLAGS, "-o", str(out), str(src), "-lm"], check=True,
+        subprocess.run([*cc, *flags, "-o", str(out), str(src), "-lm"], check=True,
                        capture_output=True, text=True)
         # the record first: a reader that finds the library always finds its checksum
         write_json(record, {"sha256": _sha256(out), "function": symbol,
-                            "casadi": ca.__version__, "flags": list(FLAGS)})
+                            "casadi": ca.__version__, "flags": list(flags)})
         os.replace(out, library)
 
 
@@ -294,3 +298,77 @@ class HotFunction:
             return self.compiled(*rows)
         self._rows += np.shape(rows[0])[0] if np.ndim(rows[0]) > 1 else 1
         return self.fallback(*rows)
+
+
+def cached_library(name: str, key: dict, source, *, check=None,
+                   flags: tuple[str, ...] = LIBRARY_FLAGS) -> Path | None:
+    """A shared library built from generated C source, cached on disk under a key.
+
+    The entry is ``<name>-<hash>.so`` with its JSON record (the library's SHA-256) in
+    :func:`cache_dir`, the hash covering ``key`` (what the code depends on: e.g. the design's
+    digest and the hash of a function's serialised graph), the CasADi version, the compiler and
+    ``flags``. An entry whose record is missing, whose checksum differs or that ``check``
+    rejects is removed and rebuilt, never trusted; a build is atomic (:func:`load`).
+
+    Parameters
+    ----------
+    name : str
+        File-name stem (letters, digits, ``_``).
+    key : dict
+        JSON-serialisable description of everything the source depends on.
+    source : callable
+        ``source() -> str``: the C text, called only when the entry must be (re)built.
+    check : callable, optional
+        ``check(path)`` raises (``RuntimeError``, ``OSError``) when the library is unusable,
+        e.g. by loading it; the entry is then rebuilt once.
+    flags : tuple of str
+        Compiler flags (part of the key).
+
+    Returns
+    -------
+    Path or None
+        The library; None with ``HYBRID5_COMPILE=0``, without a compiler (warned once) or when
+        the build fails (warned): the caller then uses its uncompiled code.
+    """
+    if not compile_enabled():
+        return None
+    cc = compiler()
+    if cc is None:
+        _warn_once("compiler", f"no C compiler found (CC={os.environ.get('CC', 'cc')!r}): "
+                               "hybrid5 uses its uncompiled functions (same results, slower)")
+        return None
+    digest = hashlib.sha256(json.dumps({"key": key, "casadi": ca.__version__, "compiler": cc,
+                                        "flags": flags}, sort_keys=True).encode()).hexdigest()[:24]
+    folder = cache_dir()
+    library, record = folder / f"{name}-{digest}.so", folder / f"{name}-{digest}.json"
+    with _lock:
+        if _valid_entry(library, record, check):
+            return library
+        try:
+            _build(source(), cc, folder, library, record, name, flags=flags)
+        except (OSError, subprocess.CalledProcessError) as err:
+            detail = getattr(err, "stderr", "") or err
+            _warn_once(f"build {name}", f"compiling {name!r} failed ({str(detail)[:300]}); "
+                                        "hybrid5 uses the uncompiled functions (same results)")
+            return None
+        if _valid_entry(library, record, check):
+            return library
+    _warn_once(f"load {name}", f"the library {name!r} just built does not load; hybrid5 uses "
+                               "the uncompiled functions (same results)")
+    return None
+
+
+def _valid_entry(library: Path, record: Path, check) -> bool:
+    """The entry's record and checksum hold and ``check`` accepts it; else it is removed."""
+    if not library.exists():
+        return False
+    try:
+        if json.loads(record.read_text())["sha256"] != _sha256(library):
+            raise ValueError("checksum mismatch")
+        if check is not None:
+            check(library)
+        return True
+    except (OSError, ValueError, KeyError, TypeError, RuntimeError):
+        library.unlink(missing_ok=True)
+        record.unlink(missing_ok=True)
+        return False

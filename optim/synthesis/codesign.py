@@ -7,15 +7,18 @@ The optimum's time is re-checked with the verified TOPP of :mod:`hybrid5.optim.c
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from hybrid5.kinematics.compiled import cached_library, compile_enabled
 from hybrid5.kinematics.design import Design
 from hybrid5.kinematics.dynamics import DESIGN_PATH_VALUES
 from hybrid5.kinematics.errors import DesignError, InvalidInputError
@@ -174,8 +177,49 @@ class CycleNLP(SynthesisNLP):
     :class:`~.nlp.KinematicNLP`'s.
     """
 
-    def __init__(self, problem: CycleProblem):
+    def __init__(self, problem: CycleProblem, *, compiled: bool | None = None):
         start = time.perf_counter()
+        self.library = None
+        if compile_enabled() if compiled is None else compiled:
+            # CasADi's C code of a threaded map does not compile (its workers are defined twice)
+            self.library = self._compile(*self._transcribe(problem, "serial"))
+        w, objective, g = self._transcribe(problem, "thread" if self.library is None else "serial")
+        self.values = ca.Function("cycle_values", [w, self.k_param], [objective, g, *self._moves])
+        nlp = str(self.library) if self.library is not None else self._nlp(w, objective, g)
+        self.solver = ca.nlpsol("cycle_synthesis", "ipopt", nlp, CYCLE_IPOPT_OPTIONS)
+        self.warm_solver = ca.nlpsol("cycle_synthesis_warm", "ipopt", nlp, CYCLE_WARM_OPTIONS)
+        self.build_time = time.perf_counter() - start
+
+    def _compile(self, w, objective, g) -> Path | None:
+        """The NLP's functions as C in a shared library from the disk cache (built first if
+        need be; :func:`hybrid5.kinematics.compiled.cached_library`), or None.
+
+        The library holds the oracle ``nlp: (x, p) -> (f, g)`` and the derivative functions
+        IPOPT calls (``nlp_f``, ``nlp_g``, ``nlp_grad_f``, ``nlp_jac_g``; ``nlp_grad`` for the
+        multipliers of ``p``), as CasADi's ``generate_dependencies`` writes them, so that
+        ``nlpsol`` loads it by name. The key holds the design's digest and the hash of the
+        oracle's serialised graph (every formula, sample, grid and bound in it), so another
+        problem or design never meets this library.
+        """
+        oracle = ca.Function("nlp", [w, self.k_param], [objective, g], ["x", "p"], ["f", "g"])
+        key = {"function": "cycle_nlp", "design": self.problem.design.digest,
+               "graph": hashlib.sha256(oracle.serialize().encode()).hexdigest()}
+
+        def source() -> str:
+            solver = ca.nlpsol("cycle_synthesis", "ipopt", self._nlp(w, objective, g),
+                               CYCLE_IPOPT_OPTIONS)
+            gen = ca.CodeGenerator("cycle_nlp.c", {"with_header": False})
+            gen.add(oracle)
+            for name in ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g"):
+                gen.add(solver.get_function(name))
+            return gen.dump()
+
+        return cached_library("cycle_nlp", key, source,
+                              check=lambda path: ca.external("nlp", str(path)))
+
+    def _transcribe(self, problem: CycleProblem, parallel: str):
+        """Set the samples, grids and bounds; return ``(w, objective, g)`` with the gridpoint
+        rows evaluated by a ``parallel`` (``"thread"`` or ``"serial"``) map."""
         g_kin, lbg, ubg = self._kinematic_part(problem, 1)
         dv, u = self.design_vector, self.u
         x, values, n = dv.x, dv.values, u.shape[0]
@@ -191,7 +235,8 @@ class CycleNLP(SynthesisNLP):
             acc = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * delta)
             samples, right, left = one_sided_samples(path, s)
             n_eval = samples[0].shape[1]
-            mapped = coefficients.map(n_eval, "thread", CYCLE_THREADS)
+            mapped = (coefficients.map(n_eval, "thread", CYCLE_THREADS) if parallel == "thread"
+                      else coefficients.map(n_eval))
             coeffs = mapped(*samples, ca.repmat(dvec, 1, n_eval))
             for cols, speed in ((right, sd[:-1]), (left, sd[1:])):
                 rows, self.row_names = cycle_rows(*coefficient_blocks(coeffs[:, cols]), speed.T,
@@ -223,12 +268,8 @@ class CycleNLP(SynthesisNLP):
                                 for s in self.grids])
         self.lbw = np.concatenate([dv.lower, np.full(n, 1e-6), sd_lo])
         self.ubw = np.concatenate([dv.upper, np.full(n, np.inf), sd_hi])
-        self.values = ca.Function("cycle_values", [w, self.k_param], [objective, g, *moves])
-        self.solver = ca.nlpsol("cycle_synthesis", "ipopt", self._nlp(w, objective, g),
-                                CYCLE_IPOPT_OPTIONS)
-        self.warm_solver = ca.nlpsol("cycle_synthesis_warm", "ipopt", self._nlp(w, objective, g),
-                                     CYCLE_WARM_OPTIONS)
-        self.build_time = time.perf_counter() - start
+        self._moves = moves
+        return w, objective, g
 
     def initial_guess(self, start: Mapping[str, float]) -> np.ndarray:
         """Decision vector for starting values: ``u`` as :meth:`KinematicNLP.initial_guess`, the
