@@ -16,11 +16,18 @@ sweep that finds it*, whose wall and CPU time the IPOPT time is compared with. `
 ``BOX_BOUNDS`` instead, a box drawn around the known optimum (coarse grids land near it there).
 Module imports are warmed first in this process and in both workers, so that neither side is
 charged for loading toppra and matplotlib.
+
+The IPOPT side is timed three ways before the study, each wall to wall (NLP build + solve):
+uncompiled (the code before the compiled NLP, ``CycleNLP(compiled=False)``: CasADi's virtual
+machine, gridpoint rows on 2 threads), compiled from a cold cache (every ``cycle_nlp-*`` entry
+of the cache removed first, so the C is generated and built inside the timed span) and compiled
+from the warm cache; the sweep's time is compared with each.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import sys
 import tempfile
 import time
@@ -57,12 +64,42 @@ def _warm_up() -> None:
     import toppra.algorithm  # noqa: F401
 
 
+def _timed_solve(problem, compiled: bool) -> tuple[float, sy.CycleNLP, sy.CycleResult]:
+    """Wall time (s) of building the cycle NLP and solving it, the NLP and its result."""
+    start = time.perf_counter()
+    nlp = sy.CycleNLP(problem, compiled=compiled)
+    result = sy.solve_cycle(problem, nlp=nlp)
+    return time.perf_counter() - start, nlp, result
+
+
+def _ipopt_three_ways(problem) -> dict[str, float]:
+    """IPOPT wall times: uncompiled, compiled from a cold cache, compiled from the warm one."""
+    from hybrid5.kinematics.compiled import cache_dir
+
+    seconds, results = {}, {}
+    seconds["uncompiled"], _, results["uncompiled"] = _timed_solve(problem, False)
+    for entry in cache_dir().glob("cycle_nlp-*"):
+        entry.unlink()
+    for name in ("cold", "warm"):
+        seconds[name], nlp, results[name] = _timed_solve(problem, True)
+    ref = results["uncompiled"]
+    for name in ("cold", "warm"):
+        res = results[name]
+        print(f"IPOPT {name + ' cache':<10}: {seconds[name]:6.2f} s (build {res.stats.times['build']:.2f} "
+              f"s), {res.cycle_time:.9f} s, relative to uncompiled "
+              f"{res.cycle_time / ref.cycle_time - 1.0:+.1e}, {res.stats.iterations} iterations")
+    print(f"IPOPT uncompiled: {seconds['uncompiled']:6.2f} s, {ref.cycle_time:.9f} s, "
+          f"{ref.stats.iterations} iterations; library {nlp.library}")
+    return seconds
+
+
 def cycle(max_points: int = 10, box: bool = False) -> None:
     from distributed import LocalCluster
 
     config = study.CycleStudyConfig(bounds=BOX_BOUNDS if box else {}, points=0)
     problem = config.problem()
     _warm_up()
+    ipopt_seconds = _ipopt_three_ways(problem)
     with tempfile.TemporaryDirectory() as tmp, \
             LocalCluster(n_workers=2, threads_per_worker=1) as cluster, dask_client(
                 cluster.scheduler_address) as client:
@@ -71,7 +108,7 @@ def cycle(max_points: int = 10, box: bool = False) -> None:
         opt, check, ipopt = result.optimum, result.check, result.ipopt_seconds
         print(f"bounds: {problem.bounds}")
         print(f"IPOPT: {opt.cycle_time:.6f} s (NLP, {result.first_solve.iterations} iterations, "
-              f"{ipopt:.2f} s build + solve, rows on {sy.CYCLE_THREADS} threads) at "
+              f"{ipopt:.2f} s build + solve in the study, warm cache) at "
               f"{ {k: round(v, 5) for k, v in opt.values.items()} }")
         print(f"  verified TOPP: same grid {check.same_grid.cycle_time:.6f} s "
               f"({100 * check.nlp_vs_same_grid:+.3f} %), fine grid "
@@ -100,9 +137,12 @@ def cycle(max_points: int = 10, box: bool = False) -> None:
         print(f"no grid up to {max_points}^{len(problem.vary)} comes within "
               f"{100 * study.SWEEP_TOLERANCE} % of the optimum")
         return
-    print(f"the sweep that finds it ({found.points}^{len(problem.vary)} designs): "
-          f"IPOPT {found.wall_seconds / ipopt:.1f}x faster wall to wall, "
-          f"{found.cpu_seconds / ipopt:.1f}x sweep CPU s per IPOPT wall s")
+    for name, ipopt in (("warm cache", ipopt_seconds["warm"]), ("cold cache", ipopt_seconds["cold"]),
+                        ("uncompiled", ipopt_seconds["uncompiled"])):
+        print(f"the sweep that finds it ({found.points}^{len(problem.vary)} designs) against "
+              f"IPOPT, {name}: {found.wall_seconds / ipopt:.1f}x faster wall to wall, "
+              f"{found.cpu_seconds / ipopt:.1f}x sweep CPU s per IPOPT wall s")
+    print(f"(a shared machine: load average {os.getloadavg()[0]:.1f})")
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -41,6 +42,7 @@ from .space import design_with
 
 __all__ = [
     "BINDING_TOL",
+    "COMPILE_GRIDPOINTS",
     "CYCLE_IPOPT_OPTIONS",
     "CYCLE_THREADS",
     "SD_MIN",
@@ -54,6 +56,10 @@ __all__ = [
 SD_MIN = 1e-6
 #: Threads that evaluate the cycle NLP's gridpoint rows (and their derivatives) in parallel.
 CYCLE_THREADS = 2
+#: Gridpoints (all centres) from which :class:`CycleNLP` compiles its functions by default: the
+#: default problem's 2 x 60, where one uncompiled solve costs about as much CPU time as the
+#: build (~6 s, once per problem and machine; docs/synthesis.md, "Speed").
+COMPILE_GRIDPOINTS = 120
 #: A TOPP row within this fraction of its limit counts as binding.
 BINDING_TOL = 1e-4
 #: IPOPT options of the cycle NLP (the objective is a time of about 0.4 s). An L-BFGS history
@@ -175,12 +181,28 @@ class CycleNLP(SynthesisNLP):
     Objective: the mean over the centres of twice the move's time (there and back, exact
     without friction: :mod:`hybrid5.optim.cycle`). The kinematic constraints are
     :class:`~.nlp.KinematicNLP`'s.
+
+    Parameters
+    ----------
+    problem : CycleProblem
+    compiled : bool, optional
+        Evaluate the NLP's functions (objective, constraints, their derivatives) in C from a
+        shared library in the disk cache (:meth:`_compile`), built first if need be. Default:
+        when compiling is enabled (``HYBRID5_COMPILE`` is not ``0``) and the problem has at
+        least :data:`COMPILE_GRIDPOINTS` gridpoints, or ``HYBRID5_COMPILE=1``. Without a
+        compiler, or when the build fails, the uncompiled NLP (gridpoint rows on
+        :data:`CYCLE_THREADS` threads) solves the same problem. ``library`` is the library's
+        path, or None.
     """
 
     def __init__(self, problem: CycleProblem, *, compiled: bool | None = None):
         start = time.perf_counter()
         self.library = None
-        if compile_enabled() if compiled is None else compiled:
+        if compiled is None:
+            size = problem.n_gridpoints * len(problem.centres)
+            compiled = compile_enabled() and (size >= COMPILE_GRIDPOINTS
+                                              or os.environ.get("HYBRID5_COMPILE") == "1")
+        if compiled:
             # CasADi's C code of a threaded map does not compile (its workers are defined twice)
             self.library = self._compile(*self._transcribe(problem, "serial"))
         w, objective, g = self._transcribe(problem, "thread" if self.library is None else "serial")
