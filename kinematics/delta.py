@@ -25,8 +25,8 @@ from . import ops as op
 #: Azimuths of the three arms (rad), fixed by the conventions.
 ARM_AZIMUTHS = (0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0)
 ARM_DIRECTIONS = tuple((math.cos(phi), math.sin(phi)) for phi in ARM_AZIMUTHS)
-#: Rows per block of :func:`ik_blocks`: its 15 buffers of this size (2 MB) stay in L2/L3 cache;
-#: 16384 measured 5-10 % faster than 8192 (fewer numpy calls per pose).
+#: Rows per block of :func:`ik_blocks`: its 15 buffers of this size (2 MB) stay in L2/L3 cache,
+#: and the ~90 numpy calls a block cost ~5 ns a pose (16384 measured ~7 % faster than 8192).
 IK_BLOCK = 16384
 
 
@@ -90,9 +90,8 @@ def arm_angle(a, e, b, L1, L2, *, elbow_out: bool = True):
     Shared by the ideal arms (:func:`arm_ik`) and the as-built ones
     (:func:`hybrid5.kinematics.as_built.arm_angles`), each with its own ``L1``, ``L2``.
     """
-    rho2 = a**2 + b**2  # grouped so that the numpy fast path (arm_angles_met) reuses it
-    k = (rho2 + e**2 + (L1**2 - L2**2)) / (2.0 * L1)
-    ratio = k / op.sqrt(rho2)
+    k = (L1**2 + a**2 + b**2 + e**2 - L2**2) / (2.0 * L1)
+    ratio = k / op.sqrt(a**2 + b**2)
     psi0 = op.atan2(-a, -b)
     theta = psi0 + op.asin(ratio) if elbow_out else psi0 + math.pi - op.asin(ratio)
     return theta, ratio
@@ -175,9 +174,9 @@ def arm_angles_met(p, offset, L1, L2, limits, tol, *, elbow_out: bool = True, ou
     :math:`\sin(\mathrm{cone}) - |h_i\cdot p|/L_2`), so the angles are bit-identical, but in
     place in a few reused ``(N,)`` buffers: :math:`b^2 = z_0^2` and :math:`-b` once for the
     three arms, :math:`-a = (R - r) - (c x + s y)` directly (negation is exact; arm 1 has
-    :math:`c = 1, s = 0`, so :math:`-a = (R - r) - x` and :math:`e = y` exactly), and the
-    margins reduced to their running minimum (``np.minimum`` keeps NaN) compared once with
-    ``-tol``. The assembly margin :math:`1 - |K/\rho| \ge -tol` is not
+    :math:`c = 1, s = 0`, so :math:`-a = (R - r) - x` and :math:`e = y` exactly), :math:`a^2`
+    once per arm, and the margins reduced to their running minimum (``np.minimum`` keeps NaN)
+    compared once with ``-tol``. The assembly margin :math:`1 - |K/\rho| \ge -tol` is not
     evaluated: where :math:`|K/\rho| > 1` (or it is NaN) ``arcsin`` gives NaN, so the drive
     range fails anyway, and where :math:`|K/\rho| \le 1` it holds; the verdict is the same.
 
@@ -210,7 +209,7 @@ def arm_angles_met(p, offset, L1, L2, limits, tol, *, elbow_out: bool = True, ou
     shape = np.shape(x)
     thetas, met = (np.empty((3, *shape)), np.empty(shape, dtype=bool)) if out is None else out
     worst = np.full(shape, np.inf) if worst is None else worst
-    na, e, rho2, ratio, t = (np.empty(shape) for _ in range(5)) if work is None else work
+    na, e, aa, ratio, t = (np.empty(shape) for _ in range(5)) if work is None else work
     bb, nb = np.multiply(z, z), np.negative(z)
     sin_cone = np.sin(limits.cone)  # as op.sin in reachability_margins (numpy's, not libm's)
     for arm, ((c, s), theta) in enumerate(zip(ARM_DIRECTIONS, thetas, strict=True)):
@@ -226,14 +225,16 @@ def arm_angles_met(p, offset, L1, L2, limits, tol, *, elbow_out: bool = True, ou
             np.multiply(c, y, out=t)
             e += t
             ee = e
-        np.multiply(na, na, out=rho2)  # k = (a^2 + b^2 + e^2 + (L1^2 - L2^2)) / (2 L1)
-        rho2 += bb  # (arm_angle)
+        np.multiply(na, na, out=aa)  # a^2, once for k and rho
+        np.add(aa, L1**2, out=ratio)  # k = (L1^2 + a^2 + b^2 + e^2 - L2^2) / (2 L1) (arm_angle)
+        ratio += bb
         np.multiply(ee, ee, out=t)
-        np.add(rho2, t, out=ratio)
-        ratio += L1**2 - L2**2
+        ratio += t
+        ratio -= L2**2
         ratio /= 2.0 * L1
-        np.sqrt(rho2, out=rho2)
-        ratio /= rho2  # K / rho
+        aa += bb
+        np.sqrt(aa, out=aa)
+        ratio /= aa  # K / rho
         np.arctan2(na, nb, out=na)  # psi0
         np.arcsin(ratio, out=t)
         if elbow_out:

@@ -110,7 +110,7 @@ def test_a_broken_library_entry_is_rebuilt(cache, damage):
 
 def test_no_compiler_means_no_library(cache, monkeypatch):
     monkeypatch.setenv("CC", "/nonexistent/cc")
-    compiled._warned.discard("compiler")  # said once per process: say it again here
+    monkeypatch.setattr(compiled, "_warned", set())  # said once per process: say it again
     with pytest.warns(RuntimeWarning, match="no C compiler"):
         library = compiled.cached_library("answer", {}, lambda: "")
     assert library is None
