@@ -135,6 +135,7 @@ def test_compiled_nlp_finds_the_uncompiled_optimum(cache):
         assert abs(res.values[name] - ref.values[name]) <= 1e-6 * abs(ref.values[name])
     assert res.binding == ref.binding
     assert res.multipliers.active == ref.multipliers.active
+    nlp.library.unlink()  # a new file: the loaded library stays mapped as it was
     nlp.library.write_bytes(b"damaged")
     rebuilt = sy.CycleNLP(pb, compiled=True)
     assert rebuilt.library == nlp.library
