@@ -121,7 +121,7 @@ def test_no_compiler_means_no_library(cache, monkeypatch):
 def test_compiled_nlp_finds_the_uncompiled_optimum(cache):
     """Same problem, same start: the compiled NLP (C from the disk cache) and the uncompiled
     one (CasADi's virtual machine, threaded map) reach the same optimum and multipliers; a
-    damaged library is rebuilt, not used (~20 s: one build of ~4 MB of C, twice)."""
+    damaged library is rebuilt, not used (two builds of ~4 MB of C: 30 s quiet, 3 min loaded)."""
     pb = _small()
     ref = sy.solve_cycle(pb, nlp=sy.CycleNLP(pb, compiled=False))
     nlp = sy.CycleNLP(pb, compiled=True)
