@@ -204,8 +204,11 @@ class CycleNLP(SynthesisNLP):
                                               or os.environ.get("HYBRID5_COMPILE") == "1")
         if compiled:
             # CasADi's C code of a threaded map does not compile (its workers are defined twice)
-            self.library = self._compile(*self._transcribe(problem, "serial"))
-        w, objective, g = self._transcribe(problem, "thread" if self.library is None else "serial")
+            graph = self._transcribe(problem, "serial")
+            self.library = self._compile(*graph)
+        if self.library is None:
+            graph = self._transcribe(problem, "thread")
+        w, objective, g = graph
         self.values = ca.Function("cycle_values", [w, self.k_param], [objective, g, *self._moves])
         nlp = str(self.library) if self.library is not None else self._nlp(w, objective, g)
         self.solver = ca.nlpsol("cycle_synthesis", "ipopt", nlp, CYCLE_IPOPT_OPTIONS)
