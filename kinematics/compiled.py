@@ -47,9 +47,9 @@ __all__ = ["BATCH_LOOP", "FLAGS", "LIBRARY_FLAGS", "CompiledFunction", "HotFunct
 
 #: Flags of every cached build (part of the key).
 FLAGS = ("-O2", "-shared", "-fPIC")
-#: Flags of :func:`cached_library` by default: the co-design NLP's generated C (~4 MB, one
-#: function of ~70 000 lines) builds in ~6 CPU s unoptimised against ~50 with ``-O1``, for a
-#: solve only ~0.5 s slower (docs/synthesis.md, "Speed").
+#: Flags of :func:`cached_library` by default: the co-design NLP's generated C (~3.6 MB, one
+#: function of ~74 000 lines) builds in 16 s wall (6.4 CPU s) unoptimised against 131 s wall
+#: with ``-O1`` (load ~10), for a solve 0.5 s slower (docs/synthesis.md, "Speed").
 LIBRARY_FLAGS = ("-O0", "-shared", "-fPIC")
 
 _C_REAL_P = ctypes.POINTER(ctypes.c_double)
