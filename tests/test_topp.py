@@ -29,6 +29,7 @@ from hybrid5.optim.topp import (
 )
 from hybrid5.optim.topp import solve as topp_solve
 from hybrid5.optim.topp.solvers import Profile, solve_toppra
+from hybrid5.optim.verify import PATH_VERIFY_DENSITY, VERIFY_PATH_SAMPLES, path_sample_counts
 from hybrid5.studies.trajectory_file import Trajectory, read_trajectory, write_trajectory
 
 SUITE = yaml.safe_load((Path(__file__).parent / "data" / "topp_robustness.yaml").read_text())
@@ -152,7 +153,10 @@ def test_every_default_trajectory_passes_its_verification(cycle_result):
     ver = cycle_result.verification
     assert ver.passed
     assert ver.max_violation <= 0.01
-    assert ver.samples >= 10 * (cycle_result.s.shape[0] - 1)
+    counts = path_sample_counts(cycle_result.s)  # the ends and the midpoint, step <= L / 1500
+    assert ver.samples == counts.sum()
+    assert counts.min() >= PATH_VERIFY_DENSITY == 3
+    assert counts.sum() - counts.size >= VERIFY_PATH_SAMPLES  # sub-intervals along the path
     names = {c.name for c in ver.checks}
     assert "joint torque theta1" in names
     assert "joint speed beta" in names

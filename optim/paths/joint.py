@@ -22,13 +22,34 @@ from ..status import InfeasibleError
 from .segments import GEOMETRIC_TOL
 from .tool import ToolPath
 
-__all__ = ["WORKSPACE_CHECK_STEP", "JointLine", "JointPath", "joint_line"]
+__all__ = ["WORKSPACE_CHECK_STEP", "JointLine", "JointPath", "joint_line", "path_chain_rule"]
 
 #: Sampling step (m of s) of the workspace check done when a JointPath is built.
 WORKSPACE_CHECK_STEP = 5e-4
 #: Rows :meth:`JointPath.evaluate` takes uncompiled before the compiled function is built (about
 #: a second; the interpreted one costs ~3 us a row more), unless the disk cache has it already.
 COMPILE_AFTER_ROWS = 300_000
+
+
+def path_chain_rule(dq: np.ndarray, ddq: np.ndarray, sd, sdd) -> tuple[np.ndarray, np.ndarray]:
+    r"""Joint rates and accelerations along a path: :math:`\dot q = q'\dot s`,
+    :math:`\ddot q = q'\ddot s + q''\dot s^2` (the chain rule along :math:`q(s(t))`).
+
+    Parameters
+    ----------
+    dq, ddq : (n, 5) arrays
+        :math:`q'` (rad/m) and :math:`q''` (rad/m²).
+    sd, sdd : (n,) arrays
+        Path speed (m/s) and acceleration (m/s²).
+
+    Returns
+    -------
+    qd, qdd : (n, 5) arrays
+        rad/s and rad/s².
+    """
+    sd = np.asarray(sd, dtype=float)[:, None]
+    sdd = np.asarray(sdd, dtype=float)[:, None]
+    return dq * sd, dq * sdd + ddq * sd**2
 
 
 def _ik_derivatives(robot: Robot) -> ca.Function:
@@ -133,10 +154,16 @@ class JointPath:
         One vectorised CasADi call for all ``s``; ``side`` picks the one-sided derivatives at
         breakpoints.
         """
+        return self.derivatives(s, side=side)[:3]
+
+    def derivatives(self, s, *, side: str = "right") -> tuple[np.ndarray, ...]:
+        """``(q, q', q'', p', p'')`` at ``s`` (n,): the joint path as :meth:`evaluate` and the
+        tool-tip path derivatives ``p', p''`` (n, 3) (m/m, 1/m) of ``tool_path.tip``, from one
+        evaluation of the tool path (its first three pose components are the tip)."""
         ss = np.atleast_1d(np.asarray(s, dtype=float))
         X, dX, ddX = (self.tool_path(ss, k, side=side) for k in (0, 1, 2))
         q, dq, ddq = self._compiled(X, dX, ddX)
-        return q, dq, ddq
+        return q, dq, ddq, dX[:, :3], ddX[:, :3]
 
     def _interpreted(self, X, dX, ddX):
         f = self._function.map(X.shape[0])
@@ -161,14 +188,15 @@ class JointPath:
         :math:`\ddot q = q'\ddot s + q''\dot s^2` (the chain rule along the path); given the
         path jerk ``sddd``, also the joint jerk
         :math:`\dddot q = q'\dddot s + 3q''\dot s\ddot s + q'''\dot s^3` (a fourth output)."""
-        sd = np.asarray(sd, dtype=float)[:, None]
-        sdd = np.asarray(sdd, dtype=float)[:, None]
         if sddd is None:
             q, dq, ddq = self.evaluate(s, side=side)
-            return q, dq * sd, dq * sdd + ddq * sd**2
+            return (q, *path_chain_rule(dq, ddq, sd, sdd))
         q, dq, ddq, dddq = self.evaluate3(s, side=side)
+        qd, qdd = path_chain_rule(dq, ddq, sd, sdd)
+        sd = np.asarray(sd, dtype=float)[:, None]
+        sdd = np.asarray(sdd, dtype=float)[:, None]
         jerk = dq * np.asarray(sddd, dtype=float)[:, None] + 3.0 * ddq * sd * sdd + dddq * sd**3
-        return q, dq * sd, dq * sdd + ddq * sd**2, jerk
+        return q, qd, qdd, jerk
 
     def __call__(self, s, order: int = 0, *, side: str = "right") -> np.ndarray:
         """``q`` (order 0), ``q'`` (1), ``q''`` (2) or ``q'''`` (3) at ``s``, (5,) or (n, 5)."""
@@ -277,6 +305,12 @@ class JointLine(JointPath):
         ss = np.atleast_1d(np.asarray(s, dtype=float))
         q = self.q_start + ss[:, None] * self._direction
         return q, np.tile(self._direction, (ss.shape[0], 1)), np.zeros_like(q)
+
+    def derivatives(self, s, *, side: str = "right") -> tuple[np.ndarray, ...]:
+        """``(q, q', q'', p', p'')`` at ``s`` (n,), the tip derivatives by AD of the FK."""
+        ss = np.atleast_1d(np.asarray(s, dtype=float))
+        return (*self.evaluate(ss, side=side), self.tool_path.tip(ss, 1, side=side),
+                self.tool_path.tip(ss, 2, side=side))
 
     def evaluate3(self, s, *, side: str = "right"):
         """``(q, q', q'', q''')`` at ``s`` (n,), each (n, 5); ``q'' = q''' = 0``."""

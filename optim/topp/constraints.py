@@ -72,9 +72,7 @@ class PathConstraints:
 
 def path_point(joint_path: JointPath, s: np.ndarray, side: str = "right", dynamics=None) -> PathPoint:
     """The path derivatives of a joint path at positions ``s`` (n,) as a :class:`PathPoint`."""
-    q, dq, ddq = joint_path.evaluate(s, side=side)
-    return PathPoint(q, dq, ddq, joint_path.tool_path.tip(s, 1, side=side),
-                     joint_path.tool_path.tip(s, 2, side=side), dynamics=dynamics)
+    return PathPoint(*joint_path.derivatives(s, side=side), dynamics=dynamics)
 
 
 def _rows_at(point: PathPoint, limits: MotionLimits, n: int):

@@ -15,7 +15,7 @@ from ..limits import MotionLimits
 from ..paths import JointPath
 from ..status import InaccurateSolutionWarning, InfeasibleError, SolverError, SolveStats, Status
 from ..timing import interval_times
-from ..verify import VERIFY_DENSITY, verify_parameterization
+from ..verify import PATH_VERIFY_DENSITY, verify_parameterization
 from .constraints import PathConstraints, path_constraints
 from .grid import DEFAULT_GRIDPOINTS, MIN_GAP_FRACTION, clean_grid, make_grid
 from .result import ToppResult
@@ -74,7 +74,7 @@ def topp(joint_path: JointPath, limits: MotionLimits, *, dynamics=None, gridpoin
          n_gridpoints: int = DEFAULT_GRIDPOINTS, sd_start: float = 0.0, sd_end: float = 0.0,
          scheme: str = "interpolation", refine: bool = True,
          max_refinements: int = MAX_REFINEMENTS,
-         verify_density: int = VERIFY_DENSITY, verify_tol: float = TOPP_TOL,
+         verify_density: int = PATH_VERIFY_DENSITY, verify_tol: float = TOPP_TOL,
          warn: bool = True) -> ToppResult:
     r"""Time-optimal parameterisation of a joint path under the given limits.
 
@@ -99,8 +99,10 @@ def topp(joint_path: JointPath, limits: MotionLimits, *, dynamics=None, gridpoin
     max_refinements : int
         Rounds of refinement allowed.
     verify_density, verify_tol : int, float
-        Samples per interval (ends included) and allowed relative excess of the check (11,
-        :data:`TOPP_TOL` = 0.001). Where the check fails the grid is refined
+        Least samples per interval (ends included; 3, and at least
+        :data:`~hybrid5.optim.verify.VERIFY_PATH_SAMPLES` sub-intervals along the path, see
+        :func:`~hybrid5.optim.verify.path_sample_counts`) and allowed relative excess of the
+        check (:data:`TOPP_TOL` = 0.001). Where the check fails the grid is refined
         (``max_refinements`` rounds); if it still fails, a rest-to-rest motion is slowed down
         uniformly until it passes (:func:`_shrink`).
     warn : bool
