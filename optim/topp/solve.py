@@ -222,8 +222,8 @@ def _assemble(cons, x, status, message, stats, verification, joint_path, limits,
         k = np.zeros(delta.shape[0], dtype=int)
         row_best = np.full(delta.shape[0], -np.inf)
     use_speed = speed_ratio >= row_best
-    binding = tuple(cons.xmax_label[i] if use_speed[i] else cons.labels[k[i]].rsplit(" at ", 1)[0]
-                    for i in range(delta.shape[0]))
+    row_names = np.array([name.rsplit(" at ", 1)[0] for name in cons.labels] or ["none"])
+    binding = tuple(np.where(use_speed, np.array(cons.xmax_label[:-1]), row_names[k]).tolist())
     ratio = np.where(use_speed, speed_ratio, row_best)
     return ToppResult(status=status, message=message, stats=stats,
                       solution={"x": x, "u": u}, duration=float(t[-1]), s=cons.s, sd=sd,

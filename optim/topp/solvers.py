@@ -69,9 +69,9 @@ def solve_toppra(cons: PathConstraints, sd_start: float, sd_end: float, *,
                 return None, None, None, None, None, None, xbound
             return cons.a, cons.b, cons.c, np.eye(m), np.zeros(m), None, xbound
 
-    instance = algo.TOPPRA([GridConstraint()], GridPath(), gridpoints=cons.s,
-                           solver_wrapper="seidel")
     if stock:
+        instance = algo.TOPPRA([GridConstraint()], GridPath(), gridpoints=cons.s,
+                               solver_wrapper="seidel")
         toppra_log = logging.getLogger("toppra")
         level = toppra_log.level
         toppra_log.setLevel(logging.ERROR)  # its failures are reported through our status
@@ -83,7 +83,11 @@ def solve_toppra(cons: PathConstraints, sd_start: float, sd_end: float, *,
             toppra_log.setLevel(level)
         code = instance.problem_data.return_code
     else:
-        sd, K, code = reachability_passes(instance.solver_wrapper, sd_start, sd_end)
+        # the wrapper TOPPRA would make, without its solver discovery (imports) and grid loop
+        from toppra.solverwrapper.cy_seidel_solverwrapper import seidelWrapper
+
+        wrapper = seidelWrapper([GridConstraint()], GridPath(), cons.s, solve_lp1d=True)
+        sd, K, code = reachability_passes(wrapper, sd_start, sd_end)
     status = from_toppra(code)
     if status is Status.OPTIMAL and sd is not None and np.isfinite(sd).all():
         return Profile(np.asarray(sd) ** 2, status, "TOPP-RA (seidel): ok", "toppra-seidel",
