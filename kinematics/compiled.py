@@ -43,7 +43,7 @@ import numpy as np
 from .files import write_json
 
 __all__ = ["BATCH_LOOP", "FLAGS", "CompiledFunction", "HotFunction", "batch_source", "cache_dir",
-           "compile_enabled", "compiler", "load"]
+           "compile_enabled", "compiler", "load", "load_source"]
 
 #: Flags of every cached build (part of the key).
 FLAGS = ("-O2", "-shared", "-fPIC")
@@ -169,6 +169,17 @@ def _warn_once(what: str, message: str) -> None:
         warnings.warn(message, RuntimeWarning, stacklevel=3)
 
 
+def _usable_compiler() -> list[str] | None:
+    """The compiler, or None with ``HYBRID5_COMPILE=0`` or without one (said once)."""
+    if not compile_enabled():
+        return None
+    cc = compiler()
+    if cc is None:
+        _warn_once("compiler", f"no C compiler found (CC={os.environ.get('CC', 'cc')!r}): "
+                               "hybrid5 uses its uncompiled functions (same results, slower)")
+    return cc
+
+
 def load(function: ca.Function, digest: str, *, build: bool = True) -> CompiledFunction | None:
     """The compiled form of ``function`` from the cache, built and stored first if need be.
 
@@ -189,12 +200,8 @@ def load(function: ca.Function, digest: str, *, build: bool = True) -> CompiledF
         None with ``HYBRID5_COMPILE=0``, without a compiler (said once in a warning), when the
         build fails (warned) or, with ``build=False``, when no valid entry is cached.
     """
-    if not compile_enabled():
-        return None
-    cc = compiler()
+    cc = _usable_compiler()
     if cc is None:
-        _warn_once("compiler", f"no C compiler found (CC={os.environ.get('CC', 'cc')!r}): "
-                               "hybrid5 uses its uncompiled functions (same results, slower)")
         return None
     name = function.name()
     symbol = f"hybrid5_{name}"
@@ -204,16 +211,40 @@ def load(function: ca.Function, digest: str, *, build: bool = True) -> CompiledF
         "flags": FLAGS, "graph": hashlib.sha256(function.serialize().encode()).hexdigest(),
         "loop": hashlib.sha256(BATCH_LOOP.encode()).hexdigest(),
     }, sort_keys=True).encode()).hexdigest()[:24]
+    return _cached(name, key, symbol, cc, lambda: batch_source(function, symbol),
+                   lambda library: CompiledFunction(function, library, symbol), build)
+
+
+def load_source(name: str, source: str, *, build: bool = True) -> ctypes.CDLL | None:
+    """A shared library compiled from hand-written C ``source``, cached like :func:`load`.
+
+    The key is ``name``, the source's SHA-256, the compiler and :data:`FLAGS` (the source must
+    not depend on a design). Returns the loaded library, or None as :func:`load` does.
+    """
+    cc = _usable_compiler()
+    if cc is None:
+        return None
+    key = hashlib.sha256(json.dumps({
+        "function": name, "compiler": cc, "flags": FLAGS,
+        "source": hashlib.sha256(source.encode()).hexdigest(),
+    }, sort_keys=True).encode()).hexdigest()[:24]
+    return _cached(name, key, name, cc, lambda: source,
+                   lambda library: ctypes.CDLL(str(library)), build)
+
+
+def _cached(name, key, symbol, cc, source, make, build):
+    """The entry ``<name>-<key>`` of the cache made by ``make(library)``, built from
+    ``source()`` first when missing or broken (and ``build``); None when that fails (warned)."""
     folder = cache_dir()
     library = folder / f"{name}-{key}.so"
     record = folder / f"{name}-{key}.json"
     with _lock:
-        loaded = _load_entry(function, library, record, symbol)
+        loaded = _load_entry(library, record, make)
         if loaded is not None or not build:
             return loaded
         try:
-            _build(batch_source(function, symbol), cc, folder, library, record, symbol)
-            return CompiledFunction(function, library, symbol)
+            _build(source(), cc, folder, library, record, symbol)
+            return make(library)
         except (OSError, subprocess.CalledProcessError) as err:
             detail = getattr(err, "stderr", "") or err
             _warn_once(f"build {name}", f"compiling {name!r} failed ({str(detail)[:300]}); "
@@ -221,7 +252,7 @@ def load(function: ca.Function, digest: str, *, build: bool = True) -> CompiledF
             return None
 
 
-def _load_entry(function, library: Path, record: Path, symbol: str) -> CompiledFunction | None:
+def _load_entry(library: Path, record: Path, make):
     """A cached entry if its record and checksum hold and it loads; a broken one is removed."""
     if not library.exists():
         return None
@@ -229,7 +260,7 @@ def _load_entry(function, library: Path, record: Path, symbol: str) -> CompiledF
         expected = json.loads(record.read_text())["sha256"]
         if expected != _sha256(library):
             raise ValueError("checksum mismatch")
-        return CompiledFunction(function, library, symbol)
+        return make(library)
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
         library.unlink(missing_ok=True)
         record.unlink(missing_ok=True)

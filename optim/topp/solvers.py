@@ -11,6 +11,7 @@ import numpy as np
 from ..paths import JointPath
 from ..status import InfeasibleError, SolverError, Status, from_toppra
 from .constraints import PathConstraints
+from .passes import compiled_passes
 
 __all__ = ["Profile", "raise_infeasible", "reachability_passes", "solve_toppra",
            "static_infeasibility"]
@@ -30,14 +31,24 @@ class Profile:
 
 
 def solve_toppra(cons: PathConstraints, sd_start: float, sd_end: float, *,
-                 stock: bool = False) -> Profile:
-    """TOPP-RA with the seidel LP wrapper on precomputed coefficients.
+                 stock: bool = False, compiled: bool = True) -> Profile:
+    """TOPP-RA on precomputed coefficients.
 
-    The passes run in :func:`reachability_passes` (the same LPs, without toppra's per-step
-    Python overhead); ``stock=True`` runs toppra's own ``compute_parameterization`` instead, the
-    cross-check of the tests (the two agree bit for bit).
+    The passes run in C (:mod:`.passes`: each stage LP by elimination, durations within 1e-9 s
+    of toppra's) when a compiler is available and ``compiled``; else in
+    :func:`reachability_passes` on toppra's seidel LP wrapper (the same LPs as toppra, without
+    its per-step Python overhead); ``stock=True`` runs toppra's own
+    ``compute_parameterization``, the cross-check of the tests (it and
+    :func:`reachability_passes` agree bit for bit).
     """
     import toppra.algorithm as algo  # lazy: toppra imports matplotlib.pyplot at module load
+    from toppra.algorithm import ParameterizationReturnCode as Code
+
+    run = compiled_passes() if compiled and not stock else None
+    if run is not None:
+        sd, K, code = run(cons.a, cons.b, cons.c, np.minimum(cons.xmax, 1e12), np.diff(cons.s),
+                          sd_start, sd_end)
+        return _profile(cons, sd, K, (Code.Ok, Code.FailUncontrollable, Code.ErrUnknown)[code])
     from toppra.constraint import LinearConstraint
     from toppra.interpolator import AbstractGeometricPath
 
@@ -88,6 +99,11 @@ def solve_toppra(cons: PathConstraints, sd_start: float, sd_end: float, *,
 
         wrapper = seidelWrapper([GridConstraint()], GridPath(), cons.s, solve_lp1d=True)
         sd, K, code = reachability_passes(wrapper, sd_start, sd_end)
+    return _profile(cons, sd, K, code)
+
+
+def _profile(cons: PathConstraints, sd, K, code) -> Profile:
+    """The :class:`Profile` of the passes' speeds ``sd`` (or None), sets ``K`` and return code."""
     status = from_toppra(code)
     if status is Status.OPTIMAL and sd is not None and np.isfinite(sd).all():
         return Profile(np.asarray(sd) ** 2, status, "TOPP-RA (seidel): ok", "toppra-seidel",
