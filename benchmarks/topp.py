@@ -2,13 +2,16 @@
 
 Compares, on the same grid and the same dynamics (:class:`hybrid5.kinematics.dynamics.Dynamics`):
 
-1. ours: :func:`hybrid5.optim.topp.topp` end to end (grid-wide coefficients, TOPP-RA seidel,
-   verification between gridpoints), and the solve with coefficients alone; beside it the same
-   call on objects built with ``HYBRID5_COMPILE=0`` (the uncompiled joint path and the CasADi
-   JIT of the dynamics, the code before the compiled cache) and with toppra's own
-   ``compute_parameterization`` for the passes (``solve_toppra(..., stock=True)``, the code
-   before :func:`hybrid5.optim.topp.solvers.reachability_passes`), whose duration must agree
-   to 1e-9;
+1. ours: :func:`hybrid5.optim.topp.topp` end to end (grid-wide coefficients, the compiled
+   TOPP-RA passes, verification between gridpoints), and the solve with coefficients alone;
+   beside it the same call on objects built with ``HYBRID5_COMPILE=0`` (the uncompiled joint
+   path and the CasADi JIT of the dynamics, the code before the compiled cache), with toppra's
+   own ``compute_parameterization`` for the passes (``solve_toppra(..., stock=True)``, the
+   code before :func:`hybrid5.optim.topp.solvers.reachability_passes` and
+   :mod:`hybrid5.optim.topp.passes`) and with the former check density (11 samples in every
+   interval, no path step, no second pass); its duration must agree to 1e-9 s. The shared
+   path evaluations of the check stay in the baseline, so it is a little faster than the
+   code before was;
 2. toppra the stock way: ``SecondOrderConstraint.joint_torque_constraint`` with an ``inv_dyn``
    callback evaluated per gridpoint (three calls per gridpoint) plus ``JointVelocityConstraint``,
    interpolation scheme, on our exact joint path;
@@ -54,6 +57,7 @@ def main(argv=None) -> dict:
     from hybrid5.optim.topp import make_grid, path_constraints, topp
     from hybrid5.optim.topp import solve as topp_solve
     from hybrid5.optim.topp.solvers import solve_toppra
+    from hybrid5.optim.verify import VERIFY_DENSITY, verify_parameterization
 
     design = Design.load("wu2017")
     robot = Robot(design)
@@ -88,10 +92,15 @@ def main(argv=None) -> dict:
 
     def baseline_end_to_end():
         topp_solve.solve_toppra = partial(solve_toppra, stock=True)  # toppra's own passes
+        # the former check: VERIFY_DENSITY samples in every interval, nothing else
+        topp_solve.verify_parameterization = partial(verify_parameterization, path_samples=0,
+                                                     resample=1)
         try:
-            return topp(jp_base, lim, dynamics=dyn_base, gridpoints=grid)
+            return topp(jp_base, lim, dynamics=dyn_base, gridpoints=grid,
+                        verify_density=VERIFY_DENSITY)
         finally:
             topp_solve.solve_toppra = solve_toppra
+            topp_solve.verify_parameterization = verify_parameterization
 
     class StockPath(AbstractGeometricPath):
         dof = 5
@@ -143,6 +152,9 @@ def main(argv=None) -> dict:
                              "end_to_end": t_stock / t_e2e},
         "socp_vs_toppra_duration": cvx.solution["duration"] / d_ours - 1.0,
         "verification_max_violation": res.verification.max_violation,
+        "verification_samples": {"ours": res.verification.samples,
+                                 "before": res_base.verification.samples},
+        "load_average": os.getloadavg()[0],
     }
     print(f"standard cycle, wu2017, {out['gridpoints']} gridpoints (best of {args.repeat}; "
           f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
