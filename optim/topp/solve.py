@@ -50,7 +50,8 @@ def _check_boundary(cons: PathConstraints, sd_start: float, sd_end: float) -> No
 
 
 def _solve_grid(cons, sd_start, sd_end, stats, joint_path):
-    """Retry ladder on one grid: TOPP-RA (seidel), then the SOCP (Clarabel)."""
+    """Retry ladder on one grid: TOPP-RA (compiled passes, else seidel), then the SOCP
+    (Clarabel)."""
     stats.attempts += 1
     with stats.timer("toppra"):
         profile = solve_toppra(cons, sd_start, sd_end)
@@ -134,7 +135,7 @@ def topp(joint_path: JointPath, limits: MotionLimits, *, dynamics=None, gridpoin
         raise InvalidInputError(f"limits: expected a MotionLimits, got {type(limits).__name__}")
     sd0 = _check_speed(sd_start, "sd_start")
     sd1 = _check_speed(sd_end, "sd_end")
-    stats = SolveStats(solver="toppra-seidel")
+    stats = SolveStats(solver="toppra")
     t_start = time.perf_counter()
     if gridpoints is None:
         grid = make_grid(joint_path, n_gridpoints)

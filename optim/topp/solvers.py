@@ -48,7 +48,8 @@ def solve_toppra(cons: PathConstraints, sd_start: float, sd_end: float, *,
     if run is not None:
         sd, K, code = run(cons.a, cons.b, cons.c, np.minimum(cons.xmax, 1e12), np.diff(cons.s),
                           sd_start, sd_end)
-        return _profile(cons, sd, K, (Code.Ok, Code.FailUncontrollable, Code.ErrUnknown)[code])
+        return _profile(cons, sd, K, (Code.Ok, Code.FailUncontrollable, Code.ErrUnknown)[code],
+                        "compiled")
     from toppra.constraint import LinearConstraint
     from toppra.interpolator import AbstractGeometricPath
 
@@ -99,19 +100,20 @@ def solve_toppra(cons: PathConstraints, sd_start: float, sd_end: float, *,
 
         wrapper = seidelWrapper([GridConstraint()], GridPath(), cons.s, solve_lp1d=True)
         sd, K, code = reachability_passes(wrapper, sd_start, sd_end)
-    return _profile(cons, sd, K, code)
+    return _profile(cons, sd, K, code, "seidel")
 
 
-def _profile(cons: PathConstraints, sd, K, code) -> Profile:
-    """The :class:`Profile` of the passes' speeds ``sd`` (or None), sets ``K`` and return code."""
+def _profile(cons: PathConstraints, sd, K, code, lp: str) -> Profile:
+    """The :class:`Profile` of the passes' speeds ``sd`` (or None), sets ``K`` and return code;
+    ``lp`` names how the stage LPs were solved (``"seidel"`` or ``"compiled"``)."""
     status = from_toppra(code)
     if status is Status.OPTIMAL and sd is not None and np.isfinite(sd).all():
-        return Profile(np.asarray(sd) ** 2, status, "TOPP-RA (seidel): ok", "toppra-seidel",
+        return Profile(np.asarray(sd) ** 2, status, f"TOPP-RA ({lp}): ok", f"toppra-{lp}",
                         2 * cons.n_stages, K)
     if status is Status.OPTIMAL:
         status = Status.NUMERICAL_ERROR
-    return Profile(np.full(cons.s.shape, np.nan), status, f"TOPP-RA (seidel): {code.value}",
-                    "toppra-seidel", 2 * cons.n_stages, K)
+    return Profile(np.full(cons.s.shape, np.nan), status, f"TOPP-RA ({lp}): {code.value}",
+                    f"toppra-{lp}", 2 * cons.n_stages, K)
 
 
 def reachability_passes(wrapper, sd_start: float, sd_end: float):
