@@ -30,9 +30,13 @@ Sampling of a path parameterisation (:func:`path_sample_counts`): interval ``i``
 (the interpolation scheme), so between them it differs from its chord by
 :math:`\tfrac12 v''(\xi)(s - s_i)(s_{i+1} - s)` (linear interpolation error), largest at the
 midpoint, :math:`\Delta_i^2 v''/8`; the samples at spacing ``h`` miss the maximum by at most
-:math:`h^2 |v''| / 8`. The absolute step ``L/P`` covers coarse grids, where :math:`v''` varies
-inside an interval. ``tests/test_verify_density.py`` injects torque excesses confined inside one
-interval and checks they are found.
+:math:`h^2 |v''| / 8` (the error of linear interpolation, e.g. Burden & Faires, *Numerical
+Analysis*, Thm. 3.3). The absolute step ``L/P`` covers coarse grids. Where :math:`v''` itself
+varies inside an interval the maximum moves off the midpoint, so a second pass
+(:func:`suspect_intervals`) samples 10 times more finely every interval whose sampled ratios
+plus their second differences come within reach of ``1 + tol``.
+``tests/test_verify_density.py`` injects torque excesses confined inside one interval and checks
+they are found (docs/topp.md, "Where it samples").
 """
 
 from __future__ import annotations

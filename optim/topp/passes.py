@@ -3,7 +3,7 @@ r"""The two passes of TOPP-RA in C: each stage's 2-variable LP solved by elimina
 At stage ``i`` the rows are :math:`a_k u + b_k x + c_k \le 0` (the grid rows, and the two rows
 of :math:`\underline{K} \le x + 2\Delta_i u \le \overline{K}` for the next set), with
 :math:`0 \le x \le x^{max}_i`. Fourier-Motzkin elimination of ``u`` (Dantzig & Eaves 1973,
-doi:10.1016/0097-3165(73)90004-6) pairs every row with :math:`a_j < 0` with every row with
+J. Comb. Theory A 14, 288-297) pairs every row with :math:`a_j < 0` with every row with
 :math:`a_l > 0`:
 
 .. math::
@@ -12,7 +12,7 @@ doi:10.1016/0097-3165(73)90004-6) pairs every row with :math:`a_j < 0` with ever
 and keeps the rows with :math:`a = 0` as they are; the controllable set of stage ``i`` is the
 interval of ``x`` these bound, exactly (no iteration, :math:`O(m^2)` per stage for ``m`` rows).
 The forward pass fixes ``x`` and takes the largest ``u`` of the rows with :math:`a > 0`. The
-order of the passes, the end conditions and the rounding guards are toppra's (0.17, see
+order of the passes, the end conditions and the rounding guards are toppra's (as in
 :func:`~hybrid5.optim.topp.solvers.reachability_passes`, Pham & Pham 2018,
 doi:10.1109/TRO.2018.2819195, Alg. 1), so the profile agrees with toppra's seidel LPs to
 rounding (tested: durations within 1e-9 s).
@@ -39,17 +39,22 @@ SLACK = 1e-10
 PASSES_SOURCE = r"""
 #include <math.h>
 
-/* the x interval of one stage: rows (a, b, c) of length m at stage i plus the next-set rows */
+/* row k of a stage: k >= 0 a grid row; -2: x + 2 delta u >= nlo; -1: x + 2 delta u <= nhi */
+static void row(long long k, const double* a, const double* b, const double* c, double two_delta,
+                double nlo, double nhi, double* ak, double* bk, double* ck) {
+  if (k == -2) { *ak = -two_delta; *bk = -1.0; *ck = nlo; }
+  else if (k == -1) { *ak = two_delta; *bk = 1.0; *ck = -nhi; }
+  else { *ak = a[k]; *bk = b[k]; *ck = c[k]; }
+}
+
+/* the x interval of one stage: rows (a, b, c) of length m plus the next-set rows */
 static int stage_range(long long m, const double* a, const double* b, const double* c,
                        double two_delta, double nlo, double nhi, double xmax,
                        double* lo, double* hi) {
-  double xl = 0.0, xh = xmax;
+  double xl = 0.0, xh = xmax, aj, bj, cj, al, bl, cl;
   long long j, l;
-  /* rows m (x + 2 delta u >= nlo) and m + 1 (x + 2 delta u <= nhi) */
   for (j = -2; j < m; ++j) {
-    double aj = j == -2 ? -two_delta : j == -1 ? two_delta : a[j];
-    double bj = j == -2 ? -1.0 : j == -1 ? 1.0 : b[j];
-    double cj = j == -2 ? nlo : j == -1 ? -nhi : c[j];
+    row(j, a, b, c, two_delta, nlo, nhi, &aj, &bj, &cj);
     if (aj == 0.0) {
       if (bj > 0.0) { double v = -cj / bj; if (v < xh) xh = v; }
       else if (bj < 0.0) { double v = -cj / bj; if (v > xl) xl = v; }
@@ -57,11 +62,9 @@ static int stage_range(long long m, const double* a, const double* b, const doub
       continue;
     }
     if (aj > 0.0) continue;
-    for (l = -2; l < m; ++l) {
-      double al = l == -2 ? -two_delta : l == -1 ? two_delta : a[l];
+    for (l = -2; l < m; ++l) {  /* pair the lower bound on u of row j with each upper one */
+      row(l, a, b, c, two_delta, nlo, nhi, &al, &bl, &cl);
       if (al <= 0.0) continue;
-      double bl = l == -2 ? -1.0 : l == -1 ? 1.0 : b[l];
-      double cl = l == -2 ? nlo : l == -1 ? -nhi : c[l];
       double coef = al * bj - aj * bl, rhs = -(al * cj - aj * cl);
       if (coef > 0.0) { double v = rhs / coef; if (v < xh) xh = v; }
       else if (coef < 0.0) { double v = rhs / coef; if (v > xl) xl = v; }
@@ -77,12 +80,10 @@ static int stage_range(long long m, const double* a, const double* b, const doub
 /* the largest u at stage i with x fixed; NAN when the rows cannot be met */
 static double stage_u(long long m, const double* a, const double* b, const double* c,
                       double two_delta, double nlo, double nhi, double x) {
-  double ul = -INFINITY, uh = INFINITY;
+  double ul = -INFINITY, uh = INFINITY, ak, bk, ck;
   long long k;
   for (k = -2; k < m; ++k) {
-    double ak = k == -2 ? -two_delta : k == -1 ? two_delta : a[k];
-    double bk = k == -2 ? -1.0 : k == -1 ? 1.0 : b[k];
-    double ck = k == -2 ? nlo : k == -1 ? -nhi : c[k];
+    row(k, a, b, c, two_delta, nlo, nhi, &ak, &bk, &ck);
     double r = -(bk * x + ck);
     if (ak > 0.0) { double v = r / ak; if (v < uh) uh = v; }
     else if (ak < 0.0) { double v = r / ak; if (v > ul) ul = v; }
