@@ -2,13 +2,14 @@
 
 Compares, on the same grid and the same dynamics (:class:`hybrid5.kinematics.dynamics.Dynamics`):
 
-1. ours: :func:`hybrid5.optim.topp.topp` end to end (grid-wide coefficients, the compiled
-   TOPP-RA passes, verification between gridpoints), and the solve with coefficients alone;
+1. ours: :func:`hybrid5.optim.topp.topp` end to end (grid-wide coefficients, TOPP-RA's passes
+   on toppra's seidel LPs, verification between gridpoints), the same with the passes in C
+   (``solve_toppra(..., compiled=True)``, CPU time), and the solve with coefficients alone;
    beside it the same call on objects built with ``HYBRID5_COMPILE=0`` (the uncompiled joint
    path and the CasADi JIT of the dynamics, the code before the compiled cache), with toppra's
    own ``compute_parameterization`` for the passes (``solve_toppra(..., stock=True)``, the
-   code before :func:`hybrid5.optim.topp.solvers.reachability_passes` and
-   :mod:`hybrid5.optim.topp.passes`) and with the former check density (11 samples in every
+   code before :func:`hybrid5.optim.topp.solvers.reachability_passes`) and with the former
+   check density (11 samples in every
    interval, no path step, no second pass); its duration must agree to 1e-9 s. The shared
    path evaluations of the check stay in the baseline, so it is a little faster than the
    code before was;
@@ -90,6 +91,13 @@ def main(argv=None) -> dict:
     def ours_end_to_end():
         return topp(jp, lim, dynamics=dyn, gridpoints=grid)
 
+    def compiled_passes_end_to_end():
+        topp_solve.solve_toppra = partial(solve_toppra, compiled=True)  # the passes in C
+        try:
+            return topp(jp, lim, dynamics=dyn, gridpoints=grid)
+        finally:
+            topp_solve.solve_toppra = solve_toppra
+
     def baseline_end_to_end():
         topp_solve.solve_toppra = partial(solve_toppra, stock=True)  # toppra's own passes
         # the former check: VERIFY_DENSITY samples in every interval, nothing else
@@ -128,6 +136,8 @@ def main(argv=None) -> dict:
     t_base, m_base, res_base = best_of(baseline_end_to_end, args.repeat)
     cpu_e2e = min(cpu_time(ours_end_to_end) for _ in range(args.repeat))
     cpu_base = min(cpu_time(baseline_end_to_end) for _ in range(args.repeat))
+    cpu_fast = min(cpu_time(compiled_passes_end_to_end) for _ in range(args.repeat))
+    res_fast = compiled_passes_end_to_end()
     t_stock, m_stock, sd_stock = best_of(stock, max(1, args.repeat // 2))
     t_cvx, m_cvx, cvx = best_of(convex, max(1, args.repeat // 2))
 
@@ -144,7 +154,9 @@ def main(argv=None) -> dict:
         "median_time_s": {"ours_solve_with_coefficients": m_solve, "ours_end_to_end": m_e2e,
                           "before_end_to_end": m_base, "toppra_stock": m_stock,
                           "socp": m_cvx},
-        "cpu_time_s": {"ours_end_to_end": cpu_e2e, "before_end_to_end": cpu_base},
+        "cpu_time_s": {"ours_end_to_end": cpu_e2e, "before_end_to_end": cpu_base,
+                       "ours_end_to_end_compiled_passes": cpu_fast},
+        "duration_difference_compiled_passes": abs(res_fast.duration - res.duration),
         "phases_s": dict(res.stats.times),
         "speedup_vs_before": {"wall": t_base / t_e2e, "cpu": cpu_base / cpu_e2e},
         "duration_difference_vs_before": abs(res.duration - res_base.duration),
@@ -165,6 +177,9 @@ def main(argv=None) -> dict:
           f"{1e3 * cpu_base:.1f} ms CPU); durations differ by "
           f"{out['duration_difference_vs_before']:.1e} s (must be <= 1e-9); target <= 30 ms "
           "end to end (the machine is shared: wall times are noisy, CPU times less so)")
+    print(f"  with the compiled passes (solve_toppra(..., compiled=True)): {1e3 * cpu_fast:.1f} ms "
+          f"CPU, {cpu_base / cpu_fast:.2f}x vs before; durations differ by "
+          f"{out['duration_difference_compiled_passes']:.1e} s")
     print(json.dumps(out, indent=2))
     return out
 

@@ -387,7 +387,7 @@ def test_reachability_passes_are_bit_identical_to_toppra(cycle, limits, dynamics
     ]
     statuses = []
     for cons, sd0, sd1 in cases:
-        ours = solve_toppra(cons, sd0, sd1, compiled=False)
+        ours = solve_toppra(cons, sd0, sd1)
         stock = solve_toppra(cons, sd0, sd1, stock=True)
         assert ours.status is stock.status
         assert np.array_equal(ours.x, stock.x, equal_nan=True)

@@ -57,8 +57,8 @@ def cases():
 
 def test_compiled_passes_agree_with_the_seidel_lps(cases):
     for cons, sd0, sd1, feasible in cases:
-        ours = solve_toppra(cons, sd0, sd1)
-        seidel = solve_toppra(cons, sd0, sd1, compiled=False)
+        ours = solve_toppra(cons, sd0, sd1, compiled=True)
+        seidel = solve_toppra(cons, sd0, sd1)
         assert ours.status is seidel.status
         assert ours.status.is_success is feasible
         if not feasible:
@@ -96,6 +96,6 @@ def test_without_a_compiler_the_seidel_passes_run(monkeypatch, cases):
     monkeypatch.setenv("HYBRID5_COMPILE", "0")
     assert load_passes(False) is None
     cons, sd0, sd1, _ = cases[1]
-    assert np.array_equal(solve_toppra(cons, sd0, sd1).x,
-                          solve_toppra(cons, sd0, sd1, compiled=False).x)
+    assert np.array_equal(solve_toppra(cons, sd0, sd1, compiled=True).x,
+                          solve_toppra(cons, sd0, sd1).x)
     assert "hybrid5_topp_passes" in PASSES_SOURCE

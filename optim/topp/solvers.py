@@ -4,6 +4,7 @@ grid (which gridpoint, which limit)."""
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,15 +32,16 @@ class Profile:
 
 
 def solve_toppra(cons: PathConstraints, sd_start: float, sd_end: float, *,
-                 stock: bool = False, compiled: bool = True) -> Profile:
+                 stock: bool = False, compiled: bool = False) -> Profile:
     """TOPP-RA on precomputed coefficients.
 
-    The passes run in C (:mod:`.passes`: each stage LP by elimination, durations within 1e-9 s
-    of toppra's) when a compiler is available and ``compiled``; else in
-    :func:`reachability_passes` on toppra's seidel LP wrapper (the same LPs as toppra, without
-    its per-step Python overhead); ``stock=True`` runs toppra's own
-    ``compute_parameterization``, the cross-check of the tests (it and
-    :func:`reachability_passes` agree bit for bit).
+    By default the passes run in :func:`reachability_passes` on toppra's seidel LP wrapper (the
+    same LPs as toppra, without its per-step Python overhead; bit for bit toppra's result).
+    ``compiled=True`` runs them in C (:mod:`.passes`: each stage LP by elimination, ~20x
+    faster, durations within 1e-9 s of toppra's) when a compiler is available. It is not the
+    default because results differing from toppra's in the last bits change where IPOPT goes
+    from a TOPP warm start (the free-path planner's keep-out tests fail with it).
+    ``stock=True`` runs toppra's own ``compute_parameterization``, the cross-check of the tests.
     """
     import toppra.algorithm as algo  # lazy: toppra imports matplotlib.pyplot at module load
     from toppra.algorithm import ParameterizationReturnCode as Code
@@ -141,29 +143,30 @@ def reachability_passes(wrapper, sd_start: float, sd_end: float):
     from toppra.constants import MAX_TRIES, SMALL, TINY
 
     n = wrapper.get_no_stages()
-    deltas = wrapper.get_deltas()
+    # Python floats in the loops: the same IEEE doubles as numpy's scalars, without their cost
+    deltas = wrapper.get_deltas().tolist()
     solve = wrapper.solve_stagewise_optim
-    nan = np.nan
-    K = np.zeros((n + 1, 2))
-    K[n] = [sd_end**2, sd_end**2]
+    nan = math.nan
+    k_lo, k_hi = [0.0] * (n + 1), [0.0] * (n + 1)
+    k_lo[n] = k_hi[n] = float(sd_end**2)
     g_upper = np.zeros(wrapper.get_no_vars())
     g_upper[0], g_upper[1] = 1e-9, -1.0
     g_lower = -g_upper
     wrapper.setup_solver()
-    lo, hi = K[n]
+    lo, hi = k_lo[n], k_hi[n]
     for i in range(n - 1, -1, -1):
-        hi_i = solve(i, None, g_upper, nan, nan, lo, hi)[1]
-        lo_i = solve(i, None, g_lower, nan, nan, lo, hi)[1]
+        hi_i = float(solve(i, None, g_upper, nan, nan, lo, hi)[1])
+        lo_i = float(solve(i, None, g_lower, nan, nan, lo, hi)[1])
         lo, hi = (0.0 if lo_i < 0 else lo_i), hi_i
-        K[i] = lo, hi
+        k_lo[i], k_hi[i] = lo, hi
         if lo != lo or hi != hi:  # NaN: toppra stops here, the set uncomputable
-            return None, K, Code.FailUncontrollable
+            return None, np.column_stack([k_lo, k_hi]), Code.FailUncontrollable
     wrapper.close_solver()
-    x_start = sd_start**2
-    if x_start + SMALL < K[0, 0] or K[0, 1] + SMALL < x_start:
+    K = np.column_stack([k_lo, k_hi])
+    x_start = float(sd_start**2)
+    if x_start + SMALL < k_lo[0] or k_hi[0] + SMALL < x_start:
         return None, K, Code.FailUncontrollable
-    xs = np.zeros(n + 1)
-    xs[0] = x_start
+    xs = [x_start] + [0.0] * n
     g = np.zeros(wrapper.get_no_vars())
     g[1] = -1.0
     tries = 0
@@ -172,10 +175,10 @@ def reachability_passes(wrapper, sd_start: float, sd_end: float):
     while i < n:
         g[0] = -2 * deltas[i]
         x = xs[i]
-        u = nan if x != x else solve(i, None, g, x, x, K[i + 1, 0], K[i + 1, 1])[0]
+        u = nan if x != x else float(solve(i, None, g, x, x, k_lo[i + 1], k_hi[i + 1])[0])
         if u != u:
             if tries >= MAX_TRIES:
-                xs[i + 1:] = nan
+                xs[i + 1:] = [nan] * (n - i)
                 break
             xs[i] = max(xs[i] - TINY, 0.999 * xs[i])
             tries += 1
@@ -183,7 +186,7 @@ def reachability_passes(wrapper, sd_start: float, sd_end: float):
         tries = 0
         x_next = xs[i] + 2 * deltas[i] * u
         x_next = max(x_next - TINY, 0.9999 * x_next)
-        xs[i + 1] = min(K[i + 1, 1], max(K[i + 1, 0], x_next))
+        xs[i + 1] = min(k_hi[i + 1], max(k_lo[i + 1], x_next))
         i += 1
     wrapper.close_solver()
     with np.errstate(invalid="ignore"):
