@@ -130,13 +130,21 @@ def test_suspect_intervals_flag_curvature_that_can_hide_an_excess():
     assert suspect_intervals(ratios[:, :0], interval, 1e-3).size == 0
 
 
-def test_the_check_equals_a_direct_recomputation(model, solved):
+@pytest.mark.parametrize("second_pass", [False, True])
+def test_the_check_equals_a_direct_recomputation(model, solved, second_pass):
     """Shared path evaluations (one per distinct point, left-sided at breakpoints) give the same
-    ratios as evaluating every sample on its own side with JointPath.motion."""
+    ratios as evaluating every sample on its own side with JointPath.motion; with a tolerance
+    of -1 every interval is suspect, and the second pass samples each 10x more finely."""
     design, jp, dyn, limits = model
     res = solved
     counts = path_sample_counts(res.s)
-    ver = verify_parameterization(jp, res.s, res.sd**2, limits, dyn, resample=1, tol=TOPP_TOL)
+    if second_pass:
+        ver = verify_parameterization(jp, res.s, res.sd**2, limits, dyn, tol=-1.0)
+        counts = 10 * (counts - 1) + 1
+    else:
+        ver = verify_parameterization(jp, res.s, res.sd**2, limits, dyn, resample=1,
+                                      tol=TOPP_TOL)
+    assert ver.samples == counts.sum()
     s, interval, right_end = sample_grid(res.s, counts)
     x = res.sd[interval] ** 2 + 2.0 * res.sdd[interval] * (s - res.s[interval])
     x[right_end] = res.sd[interval[right_end] + 1] ** 2
