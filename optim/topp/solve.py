@@ -15,7 +15,7 @@ from ..limits import MotionLimits
 from ..paths import JointPath
 from ..status import InaccurateSolutionWarning, InfeasibleError, SolverError, SolveStats, Status
 from ..timing import interval_times
-from ..verify import VERIFY_DENSITY, verify_parameterization
+from ..verify import PATH_VERIFY_DENSITY, verify_parameterization
 from .constraints import PathConstraints, path_constraints
 from .grid import DEFAULT_GRIDPOINTS, MIN_GAP_FRACTION, clean_grid, make_grid
 from .result import ToppResult
@@ -50,7 +50,8 @@ def _check_boundary(cons: PathConstraints, sd_start: float, sd_end: float) -> No
 
 
 def _solve_grid(cons, sd_start, sd_end, stats, joint_path):
-    """Retry ladder on one grid: TOPP-RA (seidel), then the SOCP (Clarabel)."""
+    """Retry ladder on one grid: TOPP-RA (compiled passes, else seidel), then the SOCP
+    (Clarabel)."""
     stats.attempts += 1
     with stats.timer("toppra"):
         profile = solve_toppra(cons, sd_start, sd_end)
@@ -74,7 +75,7 @@ def topp(joint_path: JointPath, limits: MotionLimits, *, dynamics=None, gridpoin
          n_gridpoints: int = DEFAULT_GRIDPOINTS, sd_start: float = 0.0, sd_end: float = 0.0,
          scheme: str = "interpolation", refine: bool = True,
          max_refinements: int = MAX_REFINEMENTS,
-         verify_density: int = VERIFY_DENSITY, verify_tol: float = TOPP_TOL,
+         verify_density: int = PATH_VERIFY_DENSITY, verify_tol: float = TOPP_TOL,
          warn: bool = True) -> ToppResult:
     r"""Time-optimal parameterisation of a joint path under the given limits.
 
@@ -99,8 +100,10 @@ def topp(joint_path: JointPath, limits: MotionLimits, *, dynamics=None, gridpoin
     max_refinements : int
         Rounds of refinement allowed.
     verify_density, verify_tol : int, float
-        Samples per interval (ends included) and allowed relative excess of the check (11,
-        :data:`TOPP_TOL` = 0.001). Where the check fails the grid is refined
+        Least samples per interval (ends included; 3, and at least
+        :data:`~hybrid5.optim.verify.VERIFY_PATH_SAMPLES` sub-intervals along the path, see
+        :func:`~hybrid5.optim.verify.path_sample_counts`) and allowed relative excess of the
+        check (:data:`TOPP_TOL` = 0.001). Where the check fails the grid is refined
         (``max_refinements`` rounds); if it still fails, a rest-to-rest motion is slowed down
         uniformly until it passes (:func:`_shrink`).
     warn : bool
@@ -132,7 +135,7 @@ def topp(joint_path: JointPath, limits: MotionLimits, *, dynamics=None, gridpoin
         raise InvalidInputError(f"limits: expected a MotionLimits, got {type(limits).__name__}")
     sd0 = _check_speed(sd_start, "sd_start")
     sd1 = _check_speed(sd_end, "sd_end")
-    stats = SolveStats(solver="toppra-seidel")
+    stats = SolveStats(solver="toppra")
     t_start = time.perf_counter()
     if gridpoints is None:
         grid = make_grid(joint_path, n_gridpoints)
@@ -220,8 +223,8 @@ def _assemble(cons, x, status, message, stats, verification, joint_path, limits,
         k = np.zeros(delta.shape[0], dtype=int)
         row_best = np.full(delta.shape[0], -np.inf)
     use_speed = speed_ratio >= row_best
-    binding = tuple(cons.xmax_label[i] if use_speed[i] else cons.labels[k[i]].rsplit(" at ", 1)[0]
-                    for i in range(delta.shape[0]))
+    row_names = np.array([name.rsplit(" at ", 1)[0] for name in cons.labels] or ["none"])
+    binding = tuple(np.where(use_speed, np.array(cons.xmax_label[:-1]), row_names[k]).tolist())
     ratio = np.where(use_speed, speed_ratio, row_best)
     return ToppResult(status=status, message=message, stats=stats,
                       solution={"x": x, "u": u}, duration=float(t[-1]), s=cons.s, sd=sd,
