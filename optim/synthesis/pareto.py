@@ -1,25 +1,32 @@
-r"""Pareto fronts of the co-design: cycle time against workspace size or compactness, by an
-epsilon-constraint sweep of the cycle NLP (:func:`epsilon_chain`), warm-started along the front.
+r"""Pareto fronts of the co-design: cycle time against workspace size, compactness, motor size or
+stiffness, by an epsilon-constraint sweep of the cycle NLP (:func:`epsilon_chain`), warm-started
+along the front.
 
 Objectives (:data:`PARETO_OBJECTIVES`): ``cycle_time`` (min, the cycle NLP's objective: the mean
 standard-cycle time over the cylinder's cycle centres, s), ``workspace_radius`` (max, the radius
-of the prescribed cylinder, m) and ``length`` (min, :math:`L_1 + L_2`, m). The first is always
-the NLP's objective; the other is imposed (Haimes, Lasdon & Wismer 1971, "On a bicriterion
-formulation of the problems of integrated system identification and system optimization",
-IEEE Trans. SMC 1(3), doi:10.1109/TSMC.1971.4308298; Miettinen, *Nonlinear Multiobjective
-Optimization*, 1999, §3.2):
+of the prescribed cylinder, m), ``length`` (min, :math:`L_1 + L_2`, m), ``motor_torque`` (min,
+the motor-side peak torque :math:`\tau_m` of each of the three arm drives, N m; the joint-side
+limit is :math:`N\tau_m` with the gear ratio :math:`N`) and ``first_frequency`` (max, the
+lowest first natural frequency :math:`f_1` over the samples of the prescribed cylinder, Hz,
+:mod:`hybrid5.kinematics.stiffness`). The first is always the NLP's objective; the others are
+imposed (Haimes, Lasdon & Wismer 1971, "On a bicriterion formulation of the problems of
+integrated system identification and system optimization", IEEE Trans. SMC 1(3),
+doi:10.1109/TSMC.1971.4308298; Miettinen, *Nonlinear Multiobjective Optimization*, 1999, §3.2):
 
 .. math::
 
-    \min_x T(x) \quad \text{s.t.}\quad \rho(x) \ge \varepsilon \;(\text{radius}) \quad\text{or}
-    \quad L_1 + L_2 \le \varepsilon \;(\text{length}),
+    \min_x T(x) \quad \text{s.t.}\quad \rho = \varepsilon \;(\text{radius}),\;
+    L_1 + L_2 \le \varepsilon,\; \tau_m = \varepsilon,\; f_1(x) \ge \varepsilon,
 
-plus every constraint of :class:`~.problems.CycleProblem`. The radius enters the NLP through the
-samples of the prescribed cylinder, so each level is its own problem
-(:func:`level_problem`: the same height, top face and bounds, the cycle at the new cylinder's
-:func:`~.problems.default_centres`, on the axis and at the bottom rim); IPOPT starts each level
-from the previous level's optimum (the design values; the path speeds from TOPP-RA for it). Every
-solution of an epsilon-constraint problem is weakly Pareto optimal (Miettinen, Theorem 3.2.1);
+(one or two of them) plus every constraint of :class:`~.problems.CycleProblem`. The radius
+enters the NLP through the samples of the prescribed cylinder, the motor torque through the
+torque rows' limits :math:`N\tau_m` (a smaller motor can only make the cycle slower, so
+:math:`\tau_m = \varepsilon` is :math:`\tau_m \le \varepsilon`), the frequency as the
+rows of :func:`~.constraints.frequency_block`; each level is its own problem
+(:func:`level_problem`: the same samples and grid sizes; a radius level has its cylinder's
+:func:`~.problems.default_centres`, on the axis and at the bottom rim), and IPOPT starts each
+level from the previous level's primal-dual solution. Every solution of an epsilon-constraint
+problem is weakly Pareto optimal (Miettinen, Theorem 3.2.1);
 :func:`non_dominated` removes the dominated ones. :func:`domination_margin` measures by how much
 a set of points dominates another (multiplicative, relative to the dominated point).
 """
@@ -34,7 +41,9 @@ from typing import Any
 
 import numpy as np
 
-from hybrid5.kinematics.errors import InvalidInputError
+from hybrid5.kinematics import Design, Robot
+from hybrid5.kinematics.errors import InvalidInputError, finite_float
+from hybrid5.kinematics.stiffness import Stiffness
 
 from ..status import SolverError
 from .codesign import CycleNLP, CycleResult
@@ -42,17 +51,24 @@ from .problems import CycleProblem
 from .space import PrescribedCylinder
 
 __all__ = [
+    "IMPOSABLE",
     "PARETO_OBJECTIVES",
     "FrontPoint",
     "domination_margin",
     "epsilon_chain",
+    "first_frequency",
+    "imposed_problem",
     "level_problem",
     "non_dominated",
     "objective_senses",
+    "with_motor_torque",
 ]
 
 #: Objectives of a front and their sense (+1 minimised, -1 maximised) and unit.
-PARETO_OBJECTIVES = {"cycle_time": (1, "s"), "workspace_radius": (-1, "m"), "length": (1, "m")}
+PARETO_OBJECTIVES = {"cycle_time": (1, "s"), "workspace_radius": (-1, "m"), "length": (1, "m"),
+                     "motor_torque": (1, "N*m"), "first_frequency": (-1, "Hz")}
+#: The objectives an epsilon constraint can impose (every one but the NLP's own).
+IMPOSABLE = tuple(k for k in PARETO_OBJECTIVES if k != "cycle_time")
 
 
 def objective_senses(names: Sequence[str]) -> np.ndarray:
@@ -78,7 +94,8 @@ class FrontPoint:
     Attributes
     ----------
     level : float
-        The imposed value: the cylinder's radius (m) or the cap on ``L1 + L2`` (m).
+        The imposed value of the chain's objective: the cylinder's radius (m), the cap on
+        ``L1 + L2`` (m), the arm motors' peak torque (N m) or the least first frequency (Hz).
     status : str
         ``Status`` value of the solve, or ``"bad_start"``/``"infeasible"``.
     cycle_time : float
@@ -87,6 +104,14 @@ class FrontPoint:
         Every design variable at the optimum (empty when the solve failed).
     radius, length : float
         The cylinder's radius and ``L1 + L2`` at the optimum (m).
+    motor_torque : float
+        Motor-side peak torque of each arm drive (N m).
+    first_frequency : float
+        Lowest first natural frequency on the level's cylinder samples (Hz, numpy
+        :class:`~hybrid5.kinematics.stiffness.Stiffness`; NaN when the solve failed).
+    imposed : dict of str to float
+        Every imposed objective's level (the chain's and a fixed one of a three-objective
+        grid).
     iterations : int
     seconds : float
         Wall time of the level (NLP build and solve).
@@ -108,6 +133,9 @@ class FrontPoint:
     seconds: float = 0.0
     warm: bool = False
     active: tuple[str, ...] = ()
+    motor_torque: float = math.nan
+    first_frequency: float = math.nan
+    imposed: dict[str, float] = field(default_factory=dict)
     result: CycleResult | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -117,20 +145,48 @@ class FrontPoint:
     def objective(self, name: str) -> float:
         """The value of a :data:`PARETO_OBJECTIVES` objective."""
         return {"cycle_time": self.cycle_time, "workspace_radius": self.radius,
-                "length": self.length}[name]
+                "length": self.length, "motor_torque": self.motor_torque,
+                "first_frequency": self.first_frequency}[name]
 
     def as_dict(self) -> dict[str, Any]:
         return {"level": self.level, "status": self.status, "cycle_time": self.cycle_time,
                 "values": dict(self.values), "radius": self.radius, "length": self.length,
-                "iterations": self.iterations, "seconds": self.seconds, "warm": self.warm,
-                "active": list(self.active)}
+                "motor_torque": self.motor_torque, "first_frequency": self.first_frequency,
+                "imposed": dict(self.imposed), "iterations": self.iterations,
+                "seconds": self.seconds, "warm": self.warm, "active": list(self.active)}
+
+
+def with_motor_torque(design: Design, torque: float) -> Design:
+    """``design`` with the motor-side peak torque of its three arm drives set to ``torque``
+    (N m; the rotor inertia, motor speed and wrist drives unchanged).
+
+    Raises
+    ------
+    InvalidInputError
+        A torque that is not finite and > 0.
+    """
+    tau = finite_float(torque, "motor_torque")
+    if not tau > 0:
+        raise InvalidInputError(f"motor_torque = {torque!r} N*m: must be > 0")
+    data = design.to_dict()
+    data["drives"]["motor_peak_torque"][:3] = [tau] * 3
+    return Design.from_dict(data, source=f"{design.name} (motor torque {tau:g} N*m)")
+
+
+def first_frequency(design: Design, poses: np.ndarray) -> float:
+    """Lowest first natural frequency (Hz) of ``design`` over tool poses ``(N, 5)`` (numpy
+    :class:`~hybrid5.kinematics.stiffness.Stiffness`, the model of the ``min_frequency`` rows)."""
+    robot = Robot(design)
+    return float(Stiffness(robot).frequencies(robot.ik(poses))[:, 0].min())
 
 
 def level_problem(problem: CycleProblem, objective: str, level: float) -> CycleProblem:
     """``problem`` with the epsilon constraint of ``objective`` at ``level``.
 
     ``workspace_radius``: the prescribed cylinder of radius ``level`` (same height and top face)
-    with its default centres; ``length``: ``max_length = level``.
+    with its default centres; ``length``: ``max_length = level``; ``motor_torque``: the base
+    design's arm motors of peak torque ``level`` (:func:`with_motor_torque`);
+    ``first_frequency``: ``min_frequency = level``.
 
     Raises
     ------
@@ -143,19 +199,33 @@ def level_problem(problem: CycleProblem, objective: str, level: float) -> CycleP
                        centres=None)
     if objective == "length":
         return replace(problem, max_length=float(level))
-    raise InvalidInputError(f"objective {objective!r}: only 'workspace_radius' or 'length' can be "
-                            "imposed (cycle_time is the NLP's objective)")
+    if objective == "motor_torque":
+        return replace(problem, design=with_motor_torque(problem.design, level))
+    if objective == "first_frequency":
+        return replace(problem, min_frequency=float(level))
+    raise InvalidInputError(f"objective {objective!r}: only {list(IMPOSABLE)} can be imposed "
+                            "(cycle_time is the NLP's objective)")
 
 
-def _point(level: float, pb: CycleProblem, res: CycleResult, seconds: float,
-           warm: bool) -> FrontPoint:
+def imposed_problem(problem: CycleProblem, levels: Mapping[str, float]) -> CycleProblem:
+    """``problem`` with every epsilon constraint of ``levels`` (objective -> level)."""
+    for name, level in levels.items():
+        problem = level_problem(problem, name, level)
+    return problem
+
+
+def _point(level: float, pb: CycleProblem, res: CycleResult, seconds: float, warm: bool,
+           imposed: dict[str, float]) -> FrontPoint:
     return FrontPoint(level, res.status.value, res.cycle_time, dict(res.values),
                       pb.workspace.radius, res.values["L1"] + res.values["L2"],
                       res.stats.iterations, seconds, warm,
-                      tuple(p.name for p in res.multipliers.active), res)
+                      tuple(p.name for p in res.multipliers.active),
+                      float(pb.design.drives.motor_peak_torque[0]),
+                      first_frequency(res.design, pb.workspace.samples(1)), imposed, res)
 
 
 def epsilon_chain(problem: CycleProblem, objective: str, levels: Sequence[float], *,
+                  fixed: Mapping[str, float] | None = None,
                   start: Mapping[str, float] | None = None,
                   keep_results: bool = False) -> list[FrontPoint]:
     """Solve the epsilon-constraint problem at each level in the given order, each from the
@@ -166,10 +236,13 @@ def epsilon_chain(problem: CycleProblem, objective: str, levels: Sequence[float]
     problem : CycleProblem
         The co-design problem (bounds, k_min, gridpoints, base design); its own radius or cap is
         replaced at each level (:func:`level_problem`).
-    objective : {"workspace_radius", "length"}
-        The imposed objective.
+    objective : str
+        The imposed objective (:data:`IMPOSABLE`).
     levels : sequence of float
         The levels, in the order of the chain (a warm start works best between close levels).
+    fixed : mapping, optional
+        Other imposed objectives held at one level along the chain (a row of a
+        three-objective grid), objective -> level.
     start : mapping, optional
         Start of the first level (default: the problem's default start).
     keep_results : bool
@@ -182,11 +255,16 @@ def epsilon_chain(problem: CycleProblem, objective: str, levels: Sequence[float]
         or a failed solve) is solved again from the default start; a level that fails both ways
         is recorded with its status and the chain goes on from the last optimum.
     """
+    fixed = dict(fixed or {})
+    if objective in fixed:
+        raise InvalidInputError(f"fixed: {objective!r} is the chain's own objective")
+    problem = imposed_problem(problem, fixed)
     out: list[FrontPoint] = []
     warm: CycleResult | None = None
     for level in levels:
         began = time.perf_counter()
         pb = level_problem(problem, objective, level)
+        imposed = {**fixed, objective: float(level)}
         nlp = CycleNLP(pb)
         res, status, used_warm = None, "bad_start", False
         first = [{"warm": warm}] if warm is not None else [{"start": start}]
@@ -203,9 +281,9 @@ def epsilon_chain(problem: CycleProblem, objective: str, levels: Sequence[float]
             break
         seconds = time.perf_counter() - began
         if res is None:
-            out.append(FrontPoint(float(level), status, seconds=seconds))
+            out.append(FrontPoint(float(level), status, seconds=seconds, imposed=imposed))
             continue
-        point = _point(float(level), pb, res, seconds, used_warm)
+        point = _point(float(level), pb, res, seconds, used_warm, imposed)
         out.append(point if keep_results else replace(point, result=None))
         warm = res
     return out
