@@ -1,5 +1,7 @@
-"""Pareto fronts: dominance and its margin on known sets, the warm-started epsilon-constraint
-chain against cold solves, and the study (IPOPT front on Dask with its NSGA-II cross-check)."""
+"""Pareto fronts: dominance and its margin on known sets (two and three objectives), the
+warm-started epsilon-constraint chains (radius, motor torque) against cold solves, the motor
+torque's price against the chain's slope, and the study (IPOPT front on Dask with its NSGA-II
+cross-check, two and three objectives)."""
 
 from __future__ import annotations
 
@@ -30,6 +32,53 @@ def test_non_dominated_and_margin_on_a_known_set():
     assert pf.domination_margin(F, np.full((1, 2), np.nan), SENSES).tolist() == [-np.inf] * 5
     with pytest.raises(InvalidInputError, match="objective 'speed'"):
         pf.objective_senses(("cycle_time", "speed"))
+
+
+def test_three_objective_dominance_and_margin():
+    """(time, radius, torque): a point better in two objectives and worse in the third is not
+    dominated; the margin is the smallest of the three relative improvements."""
+    senses = pf.objective_senses(("cycle_time", "workspace_radius", "motor_torque"))
+    F = np.array([[1.0, 0.3, 3.0], [0.9, 0.3, 4.0], [1.0, 0.3, 3.5], [1.0, 0.31, 3.0]])
+    assert pf.non_dominated(F, senses).tolist() == [False, True, False, True]
+    P = np.array([[0.98, 0.303, 2.97]])
+    m = pf.domination_margin(F[:1], P, senses)
+    assert m[0] == pytest.approx(min(1 / 0.98 - 1, 0.303 / 0.3 - 1, 3.0 / 2.97 - 1), rel=1e-12)
+
+
+def test_motor_torque_and_frequency_levels():
+    """motor_torque replaces the arm motors' peak torque (joint-side limit N tau_m, the wrist
+    untouched); first_frequency imposes min_frequency; a bad torque names the value."""
+    pb = sy.CycleProblem(WU, sy.PrescribedCylinder(0.3, 0.2, -0.70), n_gridpoints=10)
+    small = pf.level_problem(pb, "motor_torque", 2.0)
+    drives = small.design.drives
+    np.testing.assert_array_equal(drives.motor_peak_torque, [2.0, 2.0, 2.0, 0.95, 0.95])
+    np.testing.assert_array_equal(drives.peak_torque[:3], 2.0 * WU.drives.gear_ratio[:3])
+    assert pf.level_problem(pb, "first_frequency", 25.0).min_frequency == 25.0
+    both = pf.imposed_problem(pb, {"workspace_radius": 0.35, "motor_torque": 2.0})
+    assert (both.workspace.radius, both.design.drives.motor_peak_torque[0]) == (0.35, 2.0)
+    with pytest.raises(InvalidInputError, match=r"motor_torque = -1\.0 N\*m: must be > 0"):
+        pf.level_problem(pb, "motor_torque", -1.0)
+
+
+def test_motor_torque_chain_is_warm_slower_for_smaller_motors_and_priced():
+    """A chain down the arm motors' torque, warm-started: each level reaches the cold solve's
+    optimum, a smaller motor is slower, and the slope dT/dtau_m between two close levels
+    matches the torque rows' price (d T / d(limit scale), per +100 %: the three arm rows'
+    prices sum to tau_m dT/dtau_m, since scaling tau_m scales the three limits)."""
+    pb = sy.CycleProblem(WU, sy.PrescribedCylinder(0.3, 0.2, -0.70), vary=("R-r", "L1", "gear"),
+                         n_gridpoints=10)
+    tau, h = 3.0, 0.03
+    chain = pf.epsilon_chain(pb, "motor_torque", [tau + h, tau, tau - h], keep_results=True)
+    assert [p.success for p in chain] == [True] * 3
+    assert [p.warm for p in chain] == [False, True, True]
+    assert [p.motor_torque for p in chain] == [tau + h, tau, tau - h]
+    cold = sy.solve_cycle(pf.level_problem(pb, "motor_torque", tau))
+    assert chain[1].cycle_time == pytest.approx(cold.cycle_time, rel=1e-6)
+    assert chain[0].cycle_time < chain[1].cycle_time < chain[2].cycle_time
+    slope = (chain[0].cycle_time - chain[2].cycle_time) / (2 * h)
+    price = sum(q.sensitivity for q in chain[1].result.multipliers.prices
+                if q.name in ("joint torque theta1", "joint torque theta2", "joint torque theta3"))
+    assert price / tau == pytest.approx(slope, rel=0.02)
 
 
 def test_level_problem_moves_the_cylinder_and_its_centres():
@@ -89,8 +138,14 @@ def test_frequency_constraint_binds_on_the_front():
 def test_config_refuses_bad_objectives():
     from hybrid5.studies.pareto import ParetoConfig
 
-    with pytest.raises(InvalidInputError, match="expected cycle_time and one of"):
+    with pytest.raises(InvalidInputError, match="expected cycle_time and one or two distinct"):
         ParetoConfig(objectives=("workspace_radius", "cycle_time"))
+    with pytest.raises(InvalidInputError, match="expected cycle_time and one or two distinct"):
+        ParetoConfig(objectives=("cycle_time", "length", "length"))
+    with pytest.raises(InvalidInputError, match="levels2 = "):
+        ParetoConfig(levels2=(1.0, 2.0))
+    with pytest.raises(InvalidInputError, match="min_frequency = 20 Hz with the objective"):
+        ParetoConfig(objectives=("cycle_time", "first_frequency"), min_frequency=20)
     with pytest.raises(InvalidInputError, match="levels"):
         ParetoConfig(levels=(0.3,))
     with pytest.raises(InvalidInputError, match="population_gridpoints = 5"):
@@ -99,13 +154,13 @@ def test_config_refuses_bad_objectives():
         ParetoConfig(min_frequency=-3.0).problem()
 
 
-def _check_study(study, tmp_path, n_min):
+def _check_study(study, tmp_path, n_min, objectives=("cycle_time", "workspace_radius")):
     from hybrid5.studies.cli.common import write_atomic
     from hybrid5.studies.pareto import write_pareto
 
     assert len(study.front) >= n_min
     F = study.front_objectives(timed=False)
-    assert pf.non_dominated(F, SENSES).all()
+    assert pf.non_dominated(F, pf.objective_senses(objectives)).all()
     assert study.passed, f"largest domination {np.max(study.margin):.4%}"
     paths = write_pareto(study, tmp_path, write=write_atomic)
     for i, p in enumerate(study.front):
@@ -118,14 +173,26 @@ def _check_study(study, tmp_path, n_min):
     assert paths["plot"].stat().st_size > 0
 
 
-def test_small_front_with_its_population_cross_check(tmp_path):
-    """A 2-level front on 2 Dask workers, NSGA-II (tiny) on the same cluster: the plumbing; the
-    slow test below checks the issue's front."""
+def test_small_three_objective_front_with_its_population_cross_check(tmp_path):
+    """A 2 x 2 grid (radius x motor torque) on 2 Dask workers, NSGA-II (tiny) on the same
+    cluster: the plumbing of three objectives (the two-objective front is the slow test's)."""
     from hybrid5.studies.pareto import ParetoConfig, run_pareto
 
-    config = ParetoConfig(levels=(0.3, 0.32), vary=("R-r", "L1", "gear"), n_gridpoints=10,
-                          evaluation_gridpoints=40, population=6, generations=2)
-    _check_study(run_pareto(config), tmp_path, 2)
+    objectives = ("cycle_time", "workspace_radius", "motor_torque")
+    config = ParetoConfig(objectives=objectives, levels=(0.3, 0.32), levels2=(3.0, 3.8),
+                          vary=("R-r", "L1", "gear"), n_gridpoints=10, evaluation_gridpoints=40,
+                          population=4, generations=1)
+    study = run_pareto(config)
+    assert {tuple(p.imposed.values()) for p in study.levels} == {
+        (a, b) for a in (0.3, 0.32) for b in (3.0, 3.8)}
+    F = study.front_objectives(timed=False)
+    assert F.shape == (len(study.front), 3)
+    # a larger motor is faster at each radius, so all four grid points are non-dominated
+    _check_study(study, tmp_path, 4, objectives)
+    for i, p in enumerate(study.front):
+        design = Design.load(tmp_path / "designs" / f"front-{i:02d}.toml")
+        assert design.drives.motor_peak_torque[0] == p.imposed["motor_torque"]
+    assert study.population["seeded"].sum() >= 2
 
 
 @pytest.mark.slow
@@ -174,9 +241,14 @@ def test_cli_refuses_bad_input_before_any_work(tmp_path):
 
     runner = CliRunner()
     out = tmp_path / "front"
-    for args, message in ((["--objectives", "cycle_time,motor_torque"], "objective 'motor_torque'"),
-                          (["--objectives", "cycle_time,workspace_radius,length"],
-                           "three or more objectives are not implemented"),
+    for args, message in ((["--objectives", "cycle_time,torque"], "objective 'torque'"),
+                          (["--objectives", "cycle_time,workspace_radius,length,motor_torque"],
+                           "expected cycle_time and one or two distinct"),
+                          (["--objectives", "cycle_time,first_frequency", "--f-min", "20"],
+                           "min_frequency = 20.0 Hz with the objective first_frequency"),
+                          (["--levels2", "1:2:3"], "levels2 = "),
+                          (["--objectives", "cycle_time,motor_torque", "--levels", "-1,2"],
+                           "levels = (-1.0, 2.0)"),
                           (["--levels", "0.2:0.3:x"], "--levels"),
                           (["--f-min", "0"], "min_frequency = 0.0 Hz")):
         done = runner.invoke(app, ["pareto", *args, "--out", str(out)])
