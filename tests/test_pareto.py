@@ -78,7 +78,7 @@ def test_motor_torque_chain_is_warm_slower_for_smaller_motors_and_priced():
     slope = (chain[0].cycle_time - chain[2].cycle_time) / (2 * h)
     price = sum(q.sensitivity for q in chain[1].result.multipliers.prices
                 if q.name in ("joint torque theta1", "joint torque theta2", "joint torque theta3"))
-    assert price / tau == pytest.approx(slope, rel=0.02)
+    assert price / tau == pytest.approx(slope, rel=2e-3)
 
 
 def test_level_problem_moves_the_cylinder_and_its_centres():
@@ -193,6 +193,24 @@ def test_small_three_objective_front_with_its_population_cross_check(tmp_path):
         design = Design.load(tmp_path / "designs" / f"front-{i:02d}.toml")
         assert design.drives.motor_peak_torque[0] == p.imposed["motor_torque"]
     assert study.population["seeded"].sum() >= 2
+
+
+@pytest.mark.slow
+def test_first_frequency_front_holds_and_binds_its_levels(tmp_path):
+    """cycle_time against first_frequency: every front design's f1 (numpy Stiffness) is at least
+    its level and, above the free optimum's f1, equal to it (it binds); a stiffer design is
+    slower."""
+    from hybrid5.studies.pareto import ParetoConfig, run_pareto
+
+    objectives = ("cycle_time", "first_frequency")
+    config = ParetoConfig(objectives=objectives, levels=(24.0, 26.0), vary=("R-r", "L1", "gear"),
+                          n_gridpoints=10, evaluation_gridpoints=40, population=4, generations=1)
+    study = run_pareto(config)
+    assert [p.success for p in study.levels] == [True, True]
+    for p in study.levels:
+        assert p.level * (1 - 1e-6) <= p.first_frequency <= p.level * 1.001
+    assert study.levels[1].cycle_time > study.levels[0].cycle_time
+    _check_study(study, tmp_path, 2, objectives)
 
 
 @pytest.mark.slow
