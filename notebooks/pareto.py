@@ -71,6 +71,29 @@ if __name__ == "__main__":
     (FIGURES / "pareto.png").write_bytes(paths["plot"].read_bytes())
 
 # %% [markdown]
+# ## A smaller motor, a longer cycle; three objectives
+#
+# The arm motors' peak torque (motor side, N m) as the imposed objective, then the grid of
+# cycle time against the radius with one curve per motor torque (docs/pareto.md).
+
+# %%
+if __name__ == "__main__":
+    quick = dict(vary=("R-r", "L1", "gear"), n_gridpoints=10, evaluation_gridpoints=40,
+                 generations=0)
+    for name, config in (
+            ("pareto_torque", ps.ParetoConfig(objectives=("cycle_time", "motor_torque"),
+                                              levels=(3.0, 3.8), **quick) if QUICK
+             else ps.ParetoConfig(objectives=("cycle_time", "motor_torque"))),
+            ("pareto_grid", ps.ParetoConfig(
+                objectives=("cycle_time", "workspace_radius", "motor_torque"),
+                levels=(0.3, 0.32), levels2=(3.0, 3.8), **quick) if QUICK
+             else ps.ParetoConfig(objectives=("cycle_time", "workspace_radius", "motor_torque")))):
+        study = ps.run_pareto(config)
+        paths = ps.write_pareto(study, FIGURES / name, write=write_atomic)
+        print(f"{name}: {len(study.front)} non-dominated designs of {len(study.levels)}")
+        (FIGURES / f"{name}.png").write_bytes(paths["plot"].read_bytes())
+
+# %% [markdown]
 # ## Payload curve
 #
 # The largest payload is where a torque limit can no longer hold the payload still somewhere on

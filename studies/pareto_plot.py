@@ -41,7 +41,8 @@ def plot_front(study, path: str | Path) -> Path:
         F = study.front_objectives(timed=True)
         N = study.front_objectives(timed=False)
         if len(cfg.imposed) == 1:
-            groups = [(f"IPOPT front ({len(study.front)} designs)", np.arange(len(F)), "tab:blue")]
+            groups = [(f"IPOPT front ({len(study.front)} designs)", np.arange(len(F)),
+                       "tab:blue")]
         else:
             g_name, unit = cfg.imposed[1], pf.PARETO_OBJECTIVES[cfg.imposed[1]][1]
             by = np.array([p.imposed[g_name] for p in study.front])
@@ -49,16 +50,16 @@ def plot_front(study, path: str | Path) -> Path:
             groups = [(f"{g_name.replace('_', ' ')} {v:g} {unit} ({int((by == v).sum())})",
                        np.flatnonzero(by == v), c) for v, c in zip(cfg.levels2, colours,
                                                                  strict=True) if (by == v).any()]
+        # the verified times are the yardstick (solid); the NLP's, conservative by O(grid), dashed
         for label, idx, colour in groups:
-            ax.plot(N[idx, 1], 1e3 * N[idx, 0], "-", color=colour, lw=1.2, zorder=2,
-                    label=f"{label}, NLP time")
-            ax.plot(F[idx, 1], 1e3 * F[idx, 0], "s", ms=4, mfc="none", color=colour, zorder=3)
-        ax.plot([], [], "s", ms=4, mfc="none", color="0.2", label="IPOPT front, verified TOPP")
-        for name, i in study.anchors.items():
-            ax.plot(F[i, 1], 1e3 * F[i, 0], "D", ms=10, mfc="none", mew=2, color="tab:red",
-                    zorder=4)
-            ax.annotate(f"anchor: best {name.replace('_', ' ')}", (F[i, 1], 1e3 * F[i, 0]),
-                        textcoords="offset points", xytext=(8, -14), fontsize=8, color="tab:red")
+            ax.plot(F[idx, 1], 1e3 * F[idx, 0], "s-", ms=4, mfc="none", lw=1.2, color=colour,
+                    zorder=3, label=f"{label}, verified TOPP")
+            ax.plot(N[idx, 1], 1e3 * N[idx, 0], "--", color=colour, lw=0.8, zorder=2)
+        ax.plot([], [], "--", color="0.2", lw=0.8, label="the same, NLP time")
+        # the anchors in the legend, not as text on the data
+        for (name, i), marker in zip(study.anchors.items(), "Do^", strict=False):
+            ax.plot(F[i, 1], 1e3 * F[i, 0], marker, ms=11, mfc="none", mew=2, color="tab:red",
+                    zorder=4, label=f"anchor: best {name.replace('_', ' ')}")
     seed = study.seed_point
     if math.isfinite(seed["cycle_time"]):
         ax.plot(seed["objectives"][x_name], 1e3 * seed["cycle_time"], "*", ms=14, zorder=5,
