@@ -2,8 +2,9 @@
 
 A design file has four tables, ``[geometry]``, ``[limits]``, ``[body]`` and ``[drives]``, plus a
 top-level ``name``, and optionally ``[as_built]`` (:mod:`.as_built`: the robot as it was made;
-absent = the ideal robot) and ``[stiffness]`` (:mod:`.stiffness_params`, whose keys have
-defaults). Every key of the four is required, no other key is accepted, and every value is checked
+absent = the ideal robot), ``[stiffness]`` (:mod:`.stiffness_params`, whose keys have
+defaults) and ``[bodies]`` (:class:`BodyShapes`: capsule radii of the tool and the wrist, whose
+keys have defaults). Every key of the four is required, no other key is accepted, and every value is checked
 (finite, within its plausible range of :data:`PLAUSIBLE` so that nothing downstream overflows,
 ranges with min < max, a reachable workspace). The file is UTF-8 text (a leading byte-order mark
 is allowed) of at most :data:`MAX_FILE_BYTES`; numbers are TOML numbers (``1_000`` is 1000, as
@@ -51,6 +52,7 @@ PLAUSIBLE: dict[str, tuple[float, float, str]] = {
     "viscous_friction": (1e-12, 1e5, "N*m*s/rad"),
     "coulomb_friction": (1e-12, 1e5, "N*m"),
     "max_jerk": (1e-2, 1e10, "rad/s^3"),
+    "body_radius": (1e-4, 1.0, "m"),  # capsules around the tool and the wrist (or 0: a line)
 }
 
 
@@ -197,6 +199,36 @@ class Body(_Table):
     payload_mass: float
 
 
+@dataclass(frozen=True)
+class BodyShapes(_Table):
+    """Capsule radii (m) of the tool and the wrist, the optional ``[bodies]`` table.
+
+    The free-path planner keeps these capsules out of keep-out boxes and above the floor
+    (:mod:`hybrid5.optim.mintime.scene`: the tool around the tool axis from the tip to the swing
+    axis G, the wrist around G to the platform centre O3). Missing keys take
+    :data:`BODY_DEFAULTS`, ASSUMPTIONS of the hybrid5 developers (a 20 mm tool, a 60 mm wrist
+    housing); each radius is 0 or within ``PLAUSIBLE["body_radius"]``, and the tool's below
+    ``L4 + L5``.
+    """
+
+    table: ClassVar[str] = "bodies"
+    default_kind: ClassVar[str] = "body_radius"
+    may_be_zero: ClassVar[frozenset[str]] = frozenset({"tool_radius", "wrist_radius"})
+    tool_radius: float = 0.010
+    wrist_radius: float = 0.030
+
+    @classmethod
+    def from_dict(cls, data: Any) -> BodyShapes:
+        """Validate a ``[bodies]`` table; missing keys take :data:`BODY_DEFAULTS`."""
+        if not isinstance(data, dict):
+            raise DesignError(f"[bodies] must be a table, got {data!r}")
+        return super().from_dict({**BODY_DEFAULTS, **data})
+
+
+#: Defaults of the ``[bodies]`` keys (m).
+BODY_DEFAULTS = {f.name: f.default for f in fields(BodyShapes)}
+
+
 _DRIVE_KEYS = ("gear_ratio", "rotor_inertia", "motor_peak_torque", "motor_max_speed",
                "viscous_friction", "coulomb_friction")
 _DRIVE_MAY_BE_ZERO = frozenset({"rotor_inertia", "viscous_friction", "coulomb_friction"})
@@ -298,6 +330,9 @@ class Design:
     as_built: AsBuilt | None = None
     #: The optional ``[stiffness]`` table (None when the file has none: the defaults apply).
     stiffness: StiffnessParameters | None = None
+    #: The optional ``[bodies]`` table (None when the file has none: :attr:`body_shapes` gives
+    #: the defaults).
+    bodies: BodyShapes | None = None
 
     _TABLES: ClassVar[dict[str, type]] = {
         "geometry": Geometry, "limits": JointLimits, "body": Body, "drives": Drives,
@@ -310,7 +345,7 @@ class Design:
         """Build and validate a design from a nested dictionary (the TOML's structure)."""
         if not isinstance(data, dict):
             raise DesignError(f"{source}: a design must be a table, got {type(data).__name__}")
-        allowed = {"name", *cls._TABLES, "as_built", "stiffness"}
+        allowed = {"name", *cls._TABLES, "as_built", "stiffness", "bodies"}
         unknown = sorted(set(data) - allowed)
         if unknown:
             raise DesignError(f"{source}: unknown key(s) {unknown}; allowed are {sorted(allowed)}")
@@ -327,6 +362,8 @@ class Design:
             parts = {key: table.from_dict(data[key]) for key, table in cls._TABLES.items()}
             if "stiffness" in data:
                 parts["stiffness"] = StiffnessParameters.from_dict(data["stiffness"])
+            if "bodies" in data:
+                parts["bodies"] = BodyShapes.from_dict(data["bodies"])
         except DesignError as err:
             raise DesignError(f"{source}: {err}") from None
         design = cls(name=name, **parts)
@@ -412,6 +449,15 @@ class Design:
                 f"{source}: [geometry] L2 = {geo.L2!r} m is too short: it must exceed "
                 f"R - r + L1*cos(theta) = {lowest!r} m for some drive angle in range, else no "
                 f"pose is reachable")
+        shapes = self.body_shapes
+        if not shapes.tool_radius < geo.tool_length:
+            raise DesignError(f"{source}: [bodies] tool_radius = {shapes.tool_radius!r} m must be "
+                              f"below the tool length L4 + L5 = {geo.tool_length!r} m")
+
+    @property
+    def body_shapes(self) -> BodyShapes:
+        """The ``[bodies]`` table, or its defaults when the file has none."""
+        return BodyShapes() if self.bodies is None else self.bodies
 
     # --- output -------------------------------------------------------------------------------
 
@@ -426,6 +472,8 @@ class Design:
             out["as_built"] = self.as_built.to_dict()
         if self.stiffness is not None:
             out["stiffness"] = self.stiffness.to_dict()
+        if self.bodies is not None:
+            out["bodies"] = asdict(self.bodies)
         return out
 
     def to_toml(self) -> str:
@@ -433,7 +481,8 @@ class Design:
         data = self.to_dict()
         lines = ["# hybrid5 design, SI units (m, rad, kg, kg*m^2, N*m, rad/s)",
                  f"name = {_toml_string(data['name'])}"]
-        for table in ("geometry", "limits", "body", "drives", "as_built", "stiffness"):
+        for table in ("geometry", "limits", "body", "drives", "as_built", "stiffness",
+                      "bodies"):
             if table not in data:
                 continue
             lines += ["", f"[{table}]"]

@@ -19,6 +19,7 @@ them (matplotlib figures in and out, no pyplot state).
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import asdict, dataclass, field
 from numbers import Integral
 from typing import Any
@@ -139,11 +140,13 @@ def _dynamics_for(design: Design, dynamics: Dynamics | None) -> Dynamics:
 
 
 def run_smoothness(design: Design, config: SmoothnessConfig, *,
-                   dynamics: Dynamics | None = None) -> SmoothnessRuns:
+                   dynamics: Dynamics | None = None, progress=None) -> SmoothnessRuns:
     """The study (see :func:`smoothness_study`) with its solved motions.
 
     ``dynamics`` (the exact :class:`~hybrid5.kinematics.dynamics.Dynamics` of ``design``) saves
-    its compilation when the caller has one; by default a new one is built.
+    its compilation when the caller has one; by default a new one is built. ``progress``:
+    ``progress(message)`` returns a context manager around each motion (the two torque-only
+    references, then each jerk limit), e.g. the CLI's ``working``; default none.
     """
     if not isinstance(config, SmoothnessConfig):
         raise InvalidInputError(f"config: expected a SmoothnessConfig, got "
@@ -151,19 +154,27 @@ def run_smoothness(design: Design, config: SmoothnessConfig, *,
     if design.drives.max_jerk is None:
         raise InvalidInputError(f"design {design.name!r}: [drives] max_jerk is not set; the "
                                 "study scales it")
-    dynamics = _dynamics_for(design, dynamics)
-    robot = dynamics.robot
+    phase = progress or (lambda message: contextlib.nullcontext())
+    n_motions = 2 + len(config.jerk_scales)
+    with phase(f"smoothness: motion 1 of {n_motions}: building the dynamics and the torque-only "
+               "reference on arc blends"):
+        dynamics = _dynamics_for(design, dynamics)
+        robot = dynamics.robot
+        base = MotionLimits.from_design(design)
+        arc = topp(JointPath(robot, standard_cycle(config.centre)), base, dynamics=dynamics,
+                   n_gridpoints=config.reference_gridpoints)
     max_jerk = np.asarray(design.drives.max_jerk, dtype=float)
     n = config.n_gridpoints
-    base = MotionLimits.from_design(design)
-    arc = topp(JointPath(robot, standard_cycle(config.centre)), base, dynamics=dynamics,
-               n_gridpoints=config.reference_gridpoints)
-    smooth_path = JointPath(robot, standard_cycle(config.centre, blend="smooth"))
-    smooth = topp(smooth_path, base, dynamics=dynamics, n_gridpoints=config.reference_gridpoints)
+    with phase(f"smoothness: motion 2 of {n_motions}: torque-only reference on smooth blends"):
+        smooth_path = JointPath(robot, standard_cycle(config.centre, blend="smooth"))
+        smooth = topp(smooth_path, base, dynamics=dynamics,
+                      n_gridpoints=config.reference_gridpoints)
     rows, motions = [], {}
-    for k in config.jerk_scales:
+    for i, k in enumerate(config.jerk_scales, 3):
         limits = MotionLimits.from_design(design, joint_jerk=k * max_jerk)
-        res = topp_jerk(smooth_path, limits, dynamics=dynamics, n_gridpoints=n, warn=False)
+        with phase(f"smoothness: motion {i} of {n_motions}: jerk-limited at {k:g} max_jerk "
+                   f"({n} gridpoints)"):
+            res = topp_jerk(smooth_path, limits, dynamics=dynamics, n_gridpoints=n, warn=False)
         motions[k] = res
         smp = res.sample(5000.0)
         names, counts = np.unique(np.asarray(res.binding), return_counts=True)

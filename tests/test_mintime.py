@@ -84,7 +84,8 @@ def test_obstacle_beats_the_gate_path_and_clears_the_box(planner, obstacle):
     ver = obstacle.verification
     assert ver.passed
     names = {c.name for c in ver.clearances}
-    assert names == {"floor", "keep-out standard obstacle"}
+    assert names == {f"{what}{body}" for what in ("floor", "keep-out standard obstacle")
+                     for body in ("", " (tool)", " (wrist)")}  # the design's bodies by default
     # resampled 20 points per interval, independently of the solver's own points
     t = np.linspace(0.0, obstacle.duration, 20 * N_FAST + 1)
     tip = obstacle.tip(t)
@@ -421,7 +422,7 @@ def test_tool_body_crossing_a_bar_is_kept_out(planner):
     start, goal = A.copy(), B.copy()
     goal[4] = 0.0
     bar = KeepOutBox([-0.02, -0.04, -0.835], [0.02, 0.04, -0.80], "bar")
-    tip_only = planner.solve(start, goal, n_intervals=24, keep_out=[bar])
+    tip_only = planner.solve(start, goal, n_intervals=24, keep_out=[bar], bodies=None)
     assert tip_only.verification.passed
     assert [c.name for c in tip_only.verification.clearances] == ["keep-out bar"]
     check = verify_trajectory(replace(tip_only, bodies=Bodies()))
@@ -434,7 +435,11 @@ def test_tool_body_crossing_a_bar_is_kept_out(planner):
     depth = {c.name: c.depth for c in kept.verification.clearances}
     assert set(depth) == {"keep-out bar", "keep-out bar (tool)", "keep-out bar (wrist)"}
     assert max(depth.values()) <= kept.verification.clearance_tol
-    assert kept.summary()["bodies"] == {"tool_radius_m": 0.01, "wrist_radius_m": 0.03}
+    summary = kept.summary()["bodies"]
+    assert summary["checked"] == ["tip", "tool", "wrist"]
+    assert (summary["tool_radius_m"], summary["wrist_radius_m"]) == (0.01, 0.03)
+    assert summary["clearance_m"]["tool"] == -depth["keep-out bar (tool)"]
+    assert tip_only.summary()["bodies"]["checked"] == ["tip"]
 
 
 def test_bodies_inside_a_box_at_the_start_are_rejected(planner):
@@ -447,3 +452,131 @@ def test_bodies_inside_a_box_at_the_start_are_rejected(planner):
     with pytest.raises(InvalidInputError, match="tool_radius"):
         Bodies(tool_radius=-1.0)
     assert len(planner._cache) == cached
+
+
+# --- bodies and the floor, and the design's [bodies] table -----------------------------------
+
+#: A move along y with the tool tilted by 1 rad: the tool capsule's lowest point is 3.7 mm below
+#: the tip, and the tip-only optimum dips by a few mm on the way.
+TILTED = (np.array([0.0, -0.15, -0.85, 1.0, 0.0]), np.array([0.0, 0.15, -0.85, 1.0, 0.0]))
+TILTED_FLOOR = -0.856
+
+
+def test_floor_the_tip_clears_but_the_tool_crosses(planner):
+    """Tip only, the tip stays above the floor (by > 1 mm) but the exact capsule check finds the
+    tool below it by more than the tolerance; by default (the design's bodies) the motion keeps
+    the lowest point of every capsule above the floor, checked exactly between the nodes."""
+    from dataclasses import replace
+
+    tip_only = planner.solve(*TILTED, n_intervals=24, floor=TILTED_FLOOR, bodies=None)
+    assert tip_only.verification.passed
+    assert [c.name for c in tip_only.verification.clearances] == ["floor"]
+    check = verify_trajectory(replace(tip_only, bodies=Bodies()))
+    depth = {c.name: c.depth for c in check.clearances}
+    assert depth["floor"] < -1e-3
+    assert depth["floor (tool)"] > check.clearance_tol
+    assert not check.passed
+    kept = planner.solve(*TILTED, n_intervals=24, floor=TILTED_FLOOR)
+    assert kept.success
+    assert kept.verification.passed
+    assert kept.bodies == Bodies.from_design(planner.robot.design)
+    depth = {c.name: c.depth for c in kept.verification.clearances}
+    assert set(depth) == {"floor", "floor (tool)", "floor (wrist)"}
+    assert max(depth.values()) <= kept.verification.clearance_tol
+    # the record is the exact lowest point: recomputed here from the sampled poses
+    t = np.linspace(0.0, kept.duration, 2001)
+    segs = body_segments(Robot(planner.robot.design).fk(kept.state(t)[0]).T,
+                         planner.robot.design.geometry, 0.01)
+    lowest = np.minimum(segs[0][0][2], segs[0][1][2]) - 0.01
+    assert TILTED_FLOOR - lowest.min() <= kept.verification.clearance_tol
+    assert TILTED_FLOOR - lowest.min() == pytest.approx(depth["floor (tool)"], abs=2e-5)
+
+
+def test_capsule_below_the_floor_at_the_start_is_rejected(planner):
+    """At 1 rad of swing the tool reaches 3.7 mm below the tip: a floor 2 mm below the tip is
+    refused before any solve, naming the body, unless the tip alone is checked."""
+    cached = len(planner._cache)
+    with pytest.raises(InvalidInputError, match=r"start: the tool body .* below the floor"):
+        planner.solve(*TILTED, n_intervals=24, floor=-0.852)
+    assert len(planner._cache) == cached
+
+
+def test_design_bodies_table_round_trips_and_is_validated():
+    """``[bodies]``: defaults when absent (digest unchanged), read back by ``to_toml``, a change
+    changes the digest, and implausible radii are refused naming key, value and range."""
+    from hybrid5.kinematics import DesignError
+    from hybrid5.kinematics.design import BODY_DEFAULTS
+
+    base = Design.load("wu2017")
+    assert base.bodies is None
+    assert Bodies.from_design(base) == Bodies(BODY_DEFAULTS["tool_radius"],
+                                              BODY_DEFAULTS["wrist_radius"])
+    text = base.to_toml() + "\n[bodies]\nwrist_radius = 0.045\n"
+    custom = Design.from_toml(text)
+    assert custom.body_shapes.wrist_radius == 0.045
+    assert custom.body_shapes.tool_radius == BODY_DEFAULTS["tool_radius"]
+    assert Design.from_toml(custom.to_toml()) == custom
+    assert custom.digest != base.digest
+    assert Design.from_toml(base.to_toml()).digest == base.digest
+    for entry, match in (("tool_radius = 1e308", r"tool_radius = 1e\+308 m: outside the plausible"),
+                        ("wrist_radius = -0.01", "wrist_radius = -0.01: must be >= 0"),
+                        ("tool_radius = 0.09", "tool_radius = 0.09 m must be below the tool"),
+                        ("shoulder = 0.1", r"unknown key\(s\) \['shoulder'\]"),
+                        ("tool_radius = nan", "must be finite")):
+        with pytest.raises(DesignError, match=match):
+            Design.from_toml(base.to_toml() + f"\n[bodies]\n{entry}\n")
+
+
+#: The tilted move on the command line (mm, deg).
+TILTED_CLI = ["mintime", "--from", "0", "-150", "-850", "57.29577951308232", "0", "--to", "0",
+              "150", "-850", "57.29577951308232", "0", "--mm", "--deg", "--floor", "-856",
+              "--intervals", "24"]
+
+
+def test_cli_checks_bodies_by_default(tmp_path):
+    """``hybrid5 mintime`` on the tilted move: by default the summary lists the three bodies and
+    every clearance is within the tolerance; ``--bodies`` is accepted and changes nothing;
+    ``--tip-only`` with a radius is exit 2 with nothing written."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from hybrid5.studies.cli import app
+
+    move = TILTED_CLI
+    res = CliRunner().invoke(app, [*move, "--out", str(tmp_path / "d.csv"), "--bodies"])
+    assert res.exit_code == 0, res.output
+    assert "clearance tip " in res.stdout
+    assert ", wrist " in res.stdout
+    info = json.loads((tmp_path / "d.json").read_text())
+    assert info["bodies"]["checked"] == ["tip", "tool", "wrist"]
+    gaps = info["bodies"]["clearance_m"]
+    assert min(gaps.values()) >= -info["verification"]["clearance_tol_m"]
+    assert "floor (tool)" in info["verification"]["clearances"]
+    res = CliRunner().invoke(app, [*move, "--out", str(tmp_path / "x.csv"), "--tip-only",
+                                   "--tool-radius", "5"])
+    assert res.exit_code == 2
+    assert "--tip-only checks no bodies: --tool-radius would be unused" in res.output
+    assert not (tmp_path / "x.csv").exists()
+
+
+@pytest.mark.slow
+def test_cli_tip_only_lets_the_tool_cross_the_floor(tmp_path):
+    """``--tip-only``: the summary checks the tip alone, and the written motion, checked again
+    here with the capsules, has the tool below the floor (the tip-only optimum above)."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from hybrid5.studies.cli import app
+
+    res = CliRunner().invoke(app, [*TILTED_CLI, "--out", str(tmp_path / "t.csv"), "--tip-only"])
+    assert res.exit_code == 0, res.output
+    info = json.loads((tmp_path / "t.json").read_text())
+    assert info["bodies"] == {"checked": ["tip"], "clearance_m": {"tip": pytest.approx(
+        -info["verification"]["clearances"]["floor"]["depth_m"])}}
+    traj = read_trajectory(tmp_path / "t.csv", need=("q",))
+    robot = Robot(Design.load("wu2017"))
+    near, g = body_segments(robot.fk(traj.q).T, robot.design.geometry, 0.01)[0]
+    assert (np.minimum(near[2], g[2]) - 0.01).min() < TILTED_FLOOR - 1e-4
+    assert robot.fk(traj.q)[:, 2].min() > TILTED_FLOOR + 1e-3

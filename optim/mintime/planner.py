@@ -42,7 +42,7 @@ from ..status import (
 )
 from ..topp import ToppResult, topp
 from .result import MinTimeResult
-from .scene import Bodies, as_boxes, body_segments, warm_start_path
+from .scene import BODY_NAMES, Bodies, as_boxes, body_segments, capsule_lowest, warm_start_path
 from .transcription import NlpFunctions, Structure, Transcription, box_multipliers, nlp_terms
 from .verification import verify_trajectory
 
@@ -59,6 +59,9 @@ WARM_START_GRIDPOINTS = 300
 WRIST_MODES = {"free": (), "hold-swing": (3,), "hold-roll": (4,), "hold-both": (3, 4)}
 #: Largest start-goal difference (rad) of a held wrist angle.
 HOLD_TOL = 1e-9
+#: How far (m) a capsule at the start or goal may reach below the floor: rounding only (a tool
+#: axis along -z puts the tool's lowest point on the tip exactly).
+FLOOR_TOL = 1e-9
 
 
 class MinTimePlanner:
@@ -181,9 +184,11 @@ class MinTimePlanner:
                 raise InvalidInputError(
                     f"wrist = {wrist!r}: {JOINT_NAMES[j]} is held, but start and goal differ by "
                     f"{diff:.6g} rad ({joints['start'][j]:.6g} -> {joints['goal'][j]:.6g} rad)")
+        if isinstance(bodies, str) and bodies == "design":
+            bodies = Bodies.from_design(self.robot.design)
         if bodies is not None:
             if not isinstance(bodies, Bodies):
-                raise InvalidInputError(f"bodies: expected None or a Bodies, got "
+                raise InvalidInputError(f"bodies: expected 'design', None or a Bodies, got "
                                         f"{type(bodies).__name__}")
             if bodies.tool_radius >= self.robot.design.geometry.tool_length:
                 raise InvalidInputError(
@@ -192,7 +197,13 @@ class MinTimePlanner:
             for what, pose in poses.items():
                 segs = body_segments(pose[:, None], self.robot.design.geometry,
                                      bodies.tool_radius)
-                for (a, b_), name, r in zip(segs, ("tool", "wrist"), bodies.radii, strict=True):
+                for (a, b_), name, r in zip(segs, BODY_NAMES, bodies.radii, strict=True):
+                    low = float(capsule_lowest((a, b_), r)[0])
+                    if z_min is not None and low < z_min - FLOOR_TOL:
+                        raise InvalidInputError(
+                            f"{what}: the {name} body (capsule radius {r:.6g} m) reaches "
+                            f"z = {low:.6g} m, below the floor z_min = {z_min!r} m (by "
+                            f"{z_min - low:.6g} m); the tip is at z = {pose[2]:.6g} m")
                     for box in boxes:
                         depth = float(box.capsule_depth(np.array(a).T, np.array(b_).T, r)[0])
                         if depth > -c:
@@ -210,14 +221,14 @@ class MinTimePlanner:
                     f"the {what} pose cannot be held at rest: gravity needs |tau_{JOINT_NAMES[j]}|"
                     f" = {abs(held[j]):.6g} N·m, the limit is {limits.joint_torque[j]:.6g} N·m",
                     which=which, where=0.0 if what == "start" else 1.0)
-        return poses, joints, n, c, z_min
+        return poses, joints, n, c, z_min, bodies
 
     # --- solve --------------------------------------------------------------------------------
 
     def solve(self, start, goal, *, limits: MotionLimits | None = None, floor: float | None = None,
               keep_out=(), clearance: float = 0.0, n_intervals: int = DEFAULT_INTERVALS,
               warm_start=None, verify: bool = True, wrist: str = "free",
-              bodies: Bodies | None = None, progress=None) -> MinTimeResult:
+              bodies: Bodies | str | None = "design", progress=None) -> MinTimeResult:
         r"""Rest-to-rest minimum-time motion from ``start`` to ``goal``.
 
         Parameters
@@ -246,10 +257,13 @@ class MinTimePlanner:
             optimiser likes between their start and goal values (not along the straight
             interpolation). A held angle is fixed at its start value along the whole motion
             (its rate and acceleration zero); start and goal must then agree to ``HOLD_TOL``.
-        bodies : Bodies, optional
-            Also keep the tool and wrist capsules (:func:`~hybrid5.optim.mintime.body_segments`)
-            out of every box by ``clearance``, in the NLP and in the check between nodes;
-            default None: the tool tip only.
+        bodies : "design", Bodies or None
+            Keep the tool and wrist capsules (:func:`~hybrid5.optim.mintime.body_segments`)
+            out of every box by ``clearance`` and their lowest points above the floor, in the
+            NLP and in the check between nodes, as well as the tip. Default ``"design"``: the
+            radii of the design's ``[bodies]`` table (:meth:`Bodies.from_design`); a
+            :class:`Bodies` gives other radii; None checks the tool tip only (the former
+            behaviour).
         progress : callable, optional
             ``progress(message)`` returns a context manager around each phase (building the
             NLP, warm start, solving, checking), e.g. the CLI's ``working``; default none.
@@ -264,8 +278,8 @@ class MinTimePlanner:
         ------
         InvalidInputError
             Non-finite or malformed input, start or goal below the floor or inside a box (tip or,
-            with ``bodies``, a capsule), a held wrist angle that differs between start and goal
-            (all checked before any solve).
+            with ``bodies``, a capsule; a capsule below the floor), a held wrist angle that
+            differs between start and goal (all checked before any solve).
         UnreachablePoseError
             Start or goal outside the workspace (arm and condition named).
         InfeasibleError
@@ -276,11 +290,11 @@ class MinTimePlanner:
         """
         limits = MotionLimits.from_design(self.robot.design) if limits is None else limits
         boxes = as_boxes(keep_out)
-        poses, joints, N, clr, z_min = self._check_inputs(start, goal, limits, floor, boxes,
-                                                          clearance, n_intervals, wrist, bodies)
+        poses, joints, N, clr, z_min, bodies = self._check_inputs(
+            start, goal, limits, floor, boxes, clearance, n_intervals, wrist, bodies)
         terms = nlp_terms(limits)
         key = Structure(N, len(boxes), z_min is not None, Structure.kinds(terms),
-                        bodies is not None and bool(boxes))
+                        bodies is not None and (bool(boxes) or z_min is not None))
         stats = SolveStats(solver="ipopt")
         phase = progress or (lambda message: contextlib.nullcontext())
         with stats.timer("build"), phase(f"mintime: building the NLP ({N} intervals, "
@@ -376,7 +390,7 @@ class MinTimePlanner:
                 lbx[rows] = ubx[rows] = value
         lbx[tr.slices["L"]] = 0.0
         if z_min is not None:
-            lbg[tr.groups["floor"]] = z_min
+            tr.floor_bounds(lbg, z_min, bodies)
         tr.keep_out_bounds(lbg, clearance, bodies)
         return lbx, ubx, lbg, ubg
 

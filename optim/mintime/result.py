@@ -25,7 +25,7 @@ from ..limits import MotionLimits
 from ..status import SolveResult
 from ..topp import ToppResult, TrajectorySamples, sample_times
 from ..verify import Verification, finite_or_none
-from .scene import Bodies, KeepOutBox
+from .scene import BODY_NAMES, Bodies, KeepOutBox
 
 __all__ = ["FD_STEP", "MinTimeResult", "Tracking", "polynomial_state", "tip_motion",
            "track_in_mujoco"]
@@ -116,7 +116,8 @@ class MinTimeResult(SolveResult):
         The wrist mode of the solve (``"free"``, ``"hold-swing"``, ``"hold-roll"``,
         ``"hold-both"``).
     bodies : Bodies or None
-        The capsules kept out of the boxes besides the tip (None: the tip only).
+        The capsules kept out of the boxes and above the floor besides the tip (None: the tip
+        only).
     """
 
     duration: float = math.nan
@@ -201,6 +202,30 @@ class MinTimeResult(SolveResult):
         """Tool tip (m) at times ``t`` (n,), shape (n, 3)."""
         return self.robot.fk(self.state(t)[0])[:, :3]
 
+    def body_clearances(self) -> dict:
+        """Which bodies were kept out of the floor and the boxes, their radii and, from the
+        check between nodes, the smallest clearance (m) of each (minus the worst depth of its
+        ``floor``/``keep-out`` records; None before the check, or with nothing to keep out).
+
+        Returns
+        -------
+        dict
+            ``{"checked": ["tip", "tool", "wrist"], "tool_radius_m": ..., "wrist_radius_m": ...,
+            "clearance_m": {"tip": ..., "tool": ..., "wrist": ...}}`` (``checked`` is
+            ``["tip"]`` tip-only).
+        """
+        names = ["tip"] if self.bodies is None else ["tip", "tool", "wrist"]
+        out: dict = {"checked": names}
+        if self.bodies is not None:
+            out.update(self.bodies.as_dict())
+        records = () if self.verification is None else self.verification.clearances
+        worst: dict = {}
+        for c in records:
+            body = next((n for n in BODY_NAMES if c.name.endswith(f" ({n})")), "tip")
+            worst[body] = max(worst.get(body, -math.inf), c.depth)
+        out["clearance_m"] = {n: (-worst[n] if n in worst else None) for n in names}
+        return out
+
     def summary(self) -> dict:
         """JSON-ready summary: status, duration, warm start and gain, checks, timings."""
         return {
@@ -210,7 +235,7 @@ class MinTimeResult(SolveResult):
             "goal": dict(zip(POSE_NAMES, self.goal.tolist(), strict=True)),
             "floor_m": self.floor, "keep_out": [b.as_dict() for b in self.boxes],
             "clearance_m": self.clearance,
-            "bodies": None if self.bodies is None else self.bodies.as_dict(),
+            "bodies": self.body_clearances(),
             "wrist": {"mode": self.wrist, **self.wrist_motion()},
             "warm_start_duration_s": finite_or_none(self.warm_duration),
             "gain_over_warm_start": finite_or_none(self.gain),

@@ -8,8 +8,11 @@ swing centre :math:`G = P - (L_4 + L_5)\,a` and the platform centre :math:`O_3 =
 (:mod:`hybrid5.kinematics.wrist`, the conventions' wrist), the **tool** is the capsule of
 radius :math:`r_t` around the segment from :math:`P - r_t a` to :math:`G` (its end cap reaches
 the tip exactly, so a tip on a box top is not a collision) and the **wrist** the capsule of
-radius :math:`r_w` around :math:`G O_3`. A capsule (segment :math:`[a, b]`, radius :math:`r`)
-clears a box by :math:`c` when the segment is at distance :math:`\ge r + c` from it. The exact
+radius :math:`r_w` around :math:`G O_3`; the radii are the design's ``[bodies]`` table
+(:class:`hybrid5.kinematics.design.BodyShapes`, defaults 10 and 30 mm). A capsule (segment
+:math:`[a, b]`, radius :math:`r`) clears a box by :math:`c` when the segment is at distance
+:math:`\ge r + c` from it, and a floor :math:`z_{min}` when its lowest point,
+:math:`\min(a_z, b_z) - r`, is above it (:func:`capsule_lowest`). The exact
 check (:meth:`KeepOutBox.capsule_depth`) minimises the box's signed distance
 :math:`\phi(p) = \|\max(|p - m| - e, 0)\| + \min(\max_i(|p_i - m_i| - e_i), 0)` (centre
 :math:`m`, half sizes :math:`e`; Quilez, "distance functions", the standard box SDF) along the
@@ -30,20 +33,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from hybrid5.kinematics import wrist
+from hybrid5.kinematics.design import BODY_DEFAULTS, Design
 from hybrid5.kinematics.errors import InvalidInputError
 
 from ..paths import CYCLE_BLEND, CYCLE_CENTRE, CYCLE_HALF_WIDTH, CYCLE_RISE, line, waypoint_path
 
 __all__ = ["BODY_NAMES", "GOLDEN_ITERATIONS", "OBSTACLE_HALF_DEPTH", "TOOL_RADIUS",
-           "WRIST_RADIUS", "Bodies", "KeepOutBox", "as_boxes", "body_segments",
+           "WRIST_RADIUS", "Bodies", "KeepOutBox", "as_boxes", "body_segments", "capsule_lowest",
            "standard_obstacle", "warm_start_path"]
 
 #: The standard obstacle: 25 mm high, from the floor of the cycle, spanning this y range (m).
 OBSTACLE_HALF_DEPTH = 0.1
-#: Default capsule radii (m) of the tool and the wrist: ASSUMPTIONS (a design file gives no
-#: body shapes): a 20 mm tool and a 60 mm wrist housing.
-TOOL_RADIUS = 0.010
-WRIST_RADIUS = 0.030
+#: Default capsule radii (m) of the tool and the wrist, those of a design without a ``[bodies]``
+#: table: ASSUMPTIONS, a 20 mm tool and a 60 mm wrist housing.
+TOOL_RADIUS = BODY_DEFAULTS["tool_radius"]
+WRIST_RADIUS = BODY_DEFAULTS["wrist_radius"]
 #: The bodies in the order of :func:`body_segments`.
 BODY_NAMES = ("tool", "wrist")
 #: Golden-section steps of :meth:`KeepOutBox.capsule_depth`: the bracket shrinks by 0.618 per
@@ -71,6 +75,12 @@ class Bodies:
                 raise InvalidInputError(f"bodies: {name} = {getattr(self, name)!r} m must be "
                                         "finite, >= 0 and <= 1 m")
             object.__setattr__(self, name, v)
+
+    @classmethod
+    def from_design(cls, design: Design) -> Bodies:
+        """The radii of the design's ``[bodies]`` table (:attr:`Design.body_shapes`)."""
+        shapes = design.body_shapes
+        return cls(shapes.tool_radius, shapes.wrist_radius)
 
     @property
     def radii(self) -> tuple[float, float]:
@@ -105,6 +115,14 @@ def body_segments(pose, geometry, tool_radius: float):
     g = tuple(tip[i] - geometry.tool_length * a[i] for i in range(3))
     o3 = (g[0], g[1], g[2] + geometry.L3)
     return ((near, g), (g, o3))
+
+
+def capsule_lowest(segment, radius: float) -> np.ndarray:
+    r"""Lowest z (m) of capsules around axis segments ``(a, b)`` (ends as 3-tuples of (n,)
+    arrays, :func:`body_segments`): :math:`\min(a_z, b_z) - r`, exact (a segment is lowest at
+    an end)."""
+    a, b = segment
+    return np.minimum(np.asarray(a[2], dtype=float), np.asarray(b[2], dtype=float)) - radius
 
 
 @dataclass(frozen=True)

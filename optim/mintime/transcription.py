@@ -51,7 +51,8 @@ chord imposed at both of its ends keeps the whole chord out. The multipliers are
 variables, so the constraint is smooth, needs no integer or max, and a path cannot cut a box
 corner between two points; only the bow of the path off its chords (second order in
 :math:`h`) is left, and is checked afterwards (:func:`~hybrid5.optim.mintime.verify_trajectory`).
-The floor is imposed at the same points. :func:`box_multipliers` gives the multipliers of the
+The floor is imposed at the same points (with bodies on the capsules' lowest points,
+:meth:`Transcription.floor_bounds`). :func:`box_multipliers` gives the multipliers of the
 initial guess.
 
 Bodies: the same separation keeps a capsule out (:mod:`hybrid5.optim.mintime.scene`). Its axis
@@ -210,7 +211,8 @@ class Transcription:
     box multipliers (one per chord between the 2N+1 points of each point set: the tip, and with
     ``key.bodies`` the tool and the wrist capsule axes, set-major). Parameters
     ``p = (T0, acc_scale, box corners, inverse limit bounds[, r_t])``. Constraint groups in
-    order: dynamics, the limits, workspace, floor, boxes (tip, then with bodies tool and wrist).
+    order: dynamics, the limits, workspace, floor (the tip, then with bodies the capsules), boxes
+    (tip, then with bodies tool and wrist).
 
     Parameters
     ----------
@@ -272,6 +274,10 @@ class Transcription:
             ends = functions.body_function.map(self.n_points)(q_pts, p[-1])
             sets += [(f" ({name})", [ends[:, 2 * j::4], ends[:, 2 * j + 1::4]])
                      for j, name in enumerate(BODY_NAMES)]
+            if key.floor:  # the tool's near end and G (O3 is L3 above G): bounds floor_bounds
+                z = ca.horzcat(ends[2, 0::4], ends[2, 1::4])
+                groups.append(("floor (bodies)", ca.vec(z), np.full(2 * self.n_points, -np.inf),
+                               np.full(2 * self.n_points, np.inf)))
         lam = ca.reshape(x[self.slices["L"]], 6, len(sets) * nb * n_seg)
         for b in range(nb):
             lo, hi = p[6 + 6 * b:9 + 6 * b], p[9 + 6 * b:12 + 6 * b]
@@ -380,6 +386,18 @@ class Transcription:
                 stride = 3 if suffix == "" else 5
                 mask = np.arange(rows.stop - rows.start) % stride != 0
                 lbg[rows][mask] = clearance + radius
+
+    def floor_bounds(self, lbg: np.ndarray, z_min: float, bodies: Bodies | None) -> None:
+        r"""Write the floor into the lower bounds ``lbg``, in place: the tip's :math:`z \ge
+        z_{min}`; with bodies each capsule's lowest point above it, :math:`z \ge z_{min} + r_t`
+        at the tool's near end and :math:`z \ge z_{min} + \max(r_t, r_w)` at G (the end both
+        capsules share; the wrist's other end O3 is :math:`L_3` above G)."""
+        lbg[self.groups["floor"]] = z_min
+        if "floor (bodies)" in self.groups:
+            rows = self.groups["floor (bodies)"]
+            n = (rows.stop - rows.start) // 2
+            lbg[rows] = np.concatenate([np.full(n, z_min + bodies.tool_radius),
+                                        np.full(n, z_min + max(bodies.radii))])
 
     def limit_parameters(self, limits: MotionLimits) -> np.ndarray:
         """The inverse bounds of the limits' NLP rows, in the order of :attr:`terms`."""

@@ -18,7 +18,7 @@ import numpy as np
 from ..limits import MotionState
 from ..verify import VERIFY_DENSITY, VERIFY_TOL, Verification, check_motion, sample_grid
 from .result import MinTimeResult, polynomial_state, tip_motion
-from .scene import BODY_NAMES, body_segments
+from .scene import BODY_NAMES, body_segments, capsule_lowest
 
 __all__ = ["CLEARANCE_TOL", "verify_trajectory"]
 
@@ -35,7 +35,9 @@ def verify_trajectory(result: MinTimeResult, *, density: int = VERIFY_DENSITY,
     interval's acceleration), on the exact polynomial :math:`q_k + \tau\dot q_k +
     \tfrac12\tau^2\ddot q_k`; every limit is checked by :func:`hybrid5.optim.verify.check_motion`,
     the floor and the boxes by the forward kinematics (:meth:`KeepOutBox.depth`), and with
-    bodies the tool and wrist capsules exactly (:meth:`KeepOutBox.capsule_depth`).
+    bodies the tool and wrist capsules exactly (:meth:`KeepOutBox.capsule_depth`, the floor by
+    :func:`~hybrid5.optim.mintime.scene.capsule_lowest`); record names ``floor (tool)``,
+    ``keep-out NAME (wrist)``, ...
 
     Returns
     -------
@@ -54,11 +56,14 @@ def verify_trajectory(result: MinTimeResult, *, density: int = VERIFY_DENSITY,
     if result.floor is not None:
         depths.append(("floor", result.floor - tip[:, 2]))
     depths += [(f"keep-out {b.name}", b.depth(tip)) for b in result.boxes]
-    if result.bodies is not None and result.boxes:
+    if result.bodies is not None:
         segs = body_segments(pose.T, result.robot.design.geometry, result.bodies.tool_radius)
+        bodies = list(zip(segs, BODY_NAMES, result.bodies.radii, strict=True))
+        if result.floor is not None:
+            depths += [(f"floor ({name})", result.floor - capsule_lowest(seg, r))
+                       for seg, name, r in bodies]
         depths += [(f"keep-out {b.name} ({name})",
                     b.capsule_depth(np.array(a).T, np.array(e).T, r))
-                   for (a, e), name, r in zip(segs, BODY_NAMES, result.bodies.radii, strict=True)
-                   for b in result.boxes]
+                   for (a, e), name, r in bodies for b in result.boxes]
     return check_motion(result.limits, state, t=t, interval=k, tol=tol, depths=depths,
                         clearance_tol=clearance_tol)

@@ -49,6 +49,7 @@ from .common import (
     help_text,
     json_text,
     load_robot,
+    number,
     parse_number,
     working,
 )
@@ -63,11 +64,15 @@ from .topp import (
 )
 
 MINTIME_EXIT_HELP = (
-    "Exit codes: 0 success; 2 bad input (unreachable or non-finite poses, a pose inside a box (its "
-    "tip, or with --bodies a capsule) or below the floor, a held wrist angle that differs between "
+    "Exit codes: 0 success; 2 bad input (unreachable or non-finite poses, a pose inside a box or "
+    "below the floor (its tip, or unless --tip-only a tool or wrist capsule), --tip-only with a "
+    "radius, a held wrist angle that differs between "
     "--from and --to; nothing is written); 4 no motion satisfies the constraints (a pose that "
     "cannot be held, no path inside the workspace); 5 solver failure (not converged)."
 )
+#: Most mesh intervals: IPOPT's time grows about with their square (1-2 s at 100 on this
+#: 2-core machine, docs/mintime.md), so 2000 is already several minutes.
+MAX_INTERVALS = 2000
 #: The planner's names of the two poses and the options that give them.
 POSE_OPTIONS = {"start": "--from", "goal": "--to"}
 
@@ -78,12 +83,13 @@ POSE_KINDS = ["length"] * 3 + ["angle"] * 2
 
 def _mintime(
     start: Annotated[Pose, typer.Option(
-        "--from", metavar="X Y Z A B", help="Start pose: tip x y z (m, or mm with --mm), swing "
-        "alpha and roll beta (rad, or deg with --deg).")],
-    goal: Annotated[Pose, typer.Option("--to", metavar="X Y Z A B", help="Goal pose, as --from.")],
+        "--from", metavar="X Y Z A B", parser=number(), help="Start pose: tip x y z (m, or mm "
+        "with --mm), swing alpha and roll beta (rad, or deg with --deg).")],
+    goal: Annotated[Pose, typer.Option("--to", metavar="X Y Z A B", parser=number(),
+                                       help="Goal pose, as --from.")],
     out: Annotated[Path, typer.Option("--out", help="Trajectory CSV to write (SI units).")],
     floor: Annotated[float | None, typer.Option(
-        "--floor", metavar="ZMIN", help="Lowest tool-tip z (m, or mm with --mm).")] = None,
+        "--floor", metavar="ZMIN", parser=number(), help="Lowest tool-tip z (m, or mm with --mm).")] = None,
     keep_out: Annotated[list[str] | None, typer.Option(
         "--keep-out", metavar="XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX",
         help="A box the tool tip must stay out of, six comma-separated corners (m, or mm with "
@@ -93,30 +99,36 @@ def _mintime(
         "--standard-obstacle", help="Add the 25 mm obstacle of the standard cycle (x within "
         "+-140 mm of the cycle centre, 25 mm above it).")] = False,
     clearance: Annotated[float, typer.Option(
-        "--clearance", help="Minimum distance from every box (m, or mm with --mm).")] = 0.0,
+        "--clearance", parser=number(), help="Minimum distance from every box (m, or mm with --mm).")] = 0.0,
+    tip_only: Annotated[bool, typer.Option(
+        "--tip-only", help="Keep only the tool tip out of the boxes and above the floor (the "
+        "former behaviour); by default the tool and wrist bodies are checked too (capsules "
+        "around the tool axis and the wrist, from the design's L3, L4 + L5 and [bodies] "
+        "radii).")] = False,
     bodies: Annotated[bool, typer.Option(
-        "--bodies", help="Also keep the tool and wrist bodies (capsules around the tool axis "
-        "and the wrist, from the design's L3, L4 + L5) out of every box, not only the tool "
-        "tip.")] = False,
+        "--bodies", hidden=True, help="Accepted for old scripts: the bodies are checked by "
+        "default.")] = False,
     tool_radius: Annotated[float | None, typer.Option(
-        "--tool-radius", help=f"Tool capsule radius (m, or mm with --mm; default "
-        f"{1e3 * TOOL_RADIUS:g} mm); implies --bodies.")] = None,
+        "--tool-radius", parser=number(), help=f"Tool capsule radius (m, or mm with --mm; "
+        f"default the design's [bodies] tool_radius, {1e3 * TOOL_RADIUS:g} mm without one).")] = None,
     wrist_radius: Annotated[float | None, typer.Option(
-        "--wrist-radius", help=f"Wrist capsule radius (m, or mm with --mm; default "
-        f"{1e3 * WRIST_RADIUS:g} mm); implies --bodies.")] = None,
+        "--wrist-radius", parser=number(), help=f"Wrist capsule radius (m, or mm with --mm; default the "
+        f"design's [bodies] wrist_radius, {1e3 * WRIST_RADIUS:g} mm without one).")] = None,
     wrist: Annotated[str, typer.Option(
         "--wrist", metavar="|".join(WRIST_MODES), help="free: swing and roll move as the "
         "optimiser likes between their start and goal values; hold-swing, hold-roll, "
         "hold-both: fixed at the start value along the motion (start and goal must agree).")]
     = "free",
     intervals: Annotated[int, typer.Option(
-        "--intervals", help="Mesh intervals of the transcription.")] = DEFAULT_INTERVALS,
+        "--intervals", parser=number(4, MAX_INTERVALS, integer=True),
+        help=f"Mesh intervals of the transcription (4 .. {MAX_INTERVALS}).")] = DEFAULT_INTERVALS,
     design: DesignOption = "wu2017",
-    rate: Annotated[float, typer.Option("--rate", help="Sample rate of the CSV (Hz).")] = 1000.0,
+    rate: Annotated[float, typer.Option("--rate", parser=number(),
+                                        help="Sample rate of the CSV (Hz).")] = 1000.0,
     tool_speed: Annotated[float | None, typer.Option(
-        "--tool-speed", help="Tool-tip speed limit (m/s).")] = None,
+        "--tool-speed", parser=number(), help="Tool-tip speed limit (m/s).")] = None,
     tool_acceleration: Annotated[float | None, typer.Option(
-        "--tool-acceleration", help="Tool-tip acceleration limit (m/s^2).")] = None,
+        "--tool-acceleration", parser=number(), help="Tool-tip acceleration limit (m/s^2).")] = None,
     summary: Annotated[Path | None, typer.Option(
         "--summary", help="JSON summary to write; default next to --out with suffix .json.")]
     = None,
@@ -134,7 +146,8 @@ def _mintime(
     with exit_on_error("mintime"):
         code = run_mintime(start=start, goal=goal, out=out, floor=floor, keep_out=keep_out or [],
                            obstacle=obstacle, clearance=clearance, intervals=intervals,
-                           bodies=bodies, tool_radius=tool_radius, wrist_radius=wrist_radius,
+                           tip_only=tip_only, tool_radius=tool_radius,
+                           wrist_radius=wrist_radius,
                            wrist=wrist,
                            design=design, rate=rate, tool_speed=tool_speed,
                            tool_acceleration=tool_acceleration, summary=summary, plots=plots,
@@ -146,7 +159,8 @@ def _mintime(
 _mintime.__doc__ = help_text(f"""
     Minimum-time rest-to-rest motion from --from to --to with the path free (direct
     transcription, IPOPT), under the design's joint torque and speed limits, with an optional
-    floor and keep-out boxes for the tool tip (and with --bodies the tool and wrist capsules).
+    floor and keep-out boxes for the tool tip and the tool and wrist capsules (--tip-only: the
+    tip alone).
     Starts from the time-optimal motion along the straight line (or a gate path over the boxes)
     and reports the gain over it. By default the swing and roll angles move freely between
     their start and goal values (not along the straight interpolation); --wrist holds them.
@@ -201,7 +215,7 @@ def wrist_text(result) -> str:
 def run_mintime(*, start, goal, out: Path, floor, keep_out, obstacle: bool, clearance: float,
                 intervals: int, design: str, rate: float, tool_speed, tool_acceleration,
                 summary: Path | None, plots: Path | None, mujoco: bool, units: Units,
-                motor: bool = False, options: dict | None = None, bodies: bool = False,
+                motor: bool = False, options: dict | None = None, tip_only: bool = False,
                 tool_radius=None, wrist_radius=None, wrist: str = "free") -> int:
     """The command's work; returns the exit code (errors raise :class:`CliError`)."""
     t_start = time.perf_counter()
@@ -222,16 +236,22 @@ def run_mintime(*, start, goal, out: Path, floor, keep_out, obstacle: bool, clea
     robot = load_robot(design)
     length = units.scale("length")
     capsules = None
-    if bodies or tool_radius is not None or wrist_radius is not None:
-        radii = {}
-        for option, value, name in (("--tool-radius", tool_radius, "tool_radius"),
-                                    ("--wrist-radius", wrist_radius, "wrist_radius")):
+    if tip_only:
+        given = [o for o, v in (("--tool-radius", tool_radius), ("--wrist-radius", wrist_radius))
+                 if v is not None]
+        if given:
+            raise CliError(f"--tip-only checks no bodies: {' and '.join(given)} would be unused")
+    else:
+        radii = Bodies.from_design(robot.design).as_dict()
+        for option, value, name in (("--tool-radius", tool_radius, "tool_radius_m"),
+                                    ("--wrist-radius", wrist_radius, "wrist_radius_m")):
             if value is not None:
                 v = float(value) / length
                 if not (np.isfinite(v) and 0.0 <= v <= 1.0):
-                    raise CliError(f"{option} {value!r}: must be finite, >= 0 and <= 1 m")
+                    raise CliError(f"{option} {value!r}: must be finite, >= 0 and <= "
+                                   f"{length:g} {units.unit('length')}")
                 radii[name] = v
-        capsules = Bodies(**radii)
+        capsules = Bodies(radii["tool_radius_m"], radii["wrist_radius_m"])
     a = units.to_si(np.asarray(start, dtype=float), POSE_KINDS)
     b = units.to_si(np.asarray(goal, dtype=float), POSE_KINDS)
     shown = {what: " ".join(f"{v:g}" for v in pose) for what, pose in (("start", start),
@@ -301,5 +321,9 @@ def run_mintime(*, start, goal, out: Path, floor, keep_out, obstacle: bool, clea
     if result.tracking is not None:
         line += f"; MuJoCo tip error {1e3 * result.tracking.max_tip_error:.3f} mm"
     line += "; wrist " + wrist_text(result)
+    if ver.clearances:
+        gaps = info["bodies"]["clearance_m"]
+        line += "; clearance " + ", ".join(f"{name} {1e3 * gap:.3f} mm" for name, gap in
+                                           gaps.items() if gap is not None)
     typer.echo(f"{line}; wrote {', '.join(written)}")
     return EXIT_OK

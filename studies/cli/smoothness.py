@@ -177,9 +177,7 @@ def run_smoothness_command(*, design: str, center, jerk_scales: list[str] | None
         raise CliError(f"--center {' '.join(f'{v:g}' for v in config.centre)}: {err}",
                        EXIT_UNREACHABLE) from None
     try:
-        with working(f"timing the torque-only references and {len(config.jerk_scales)} "
-                     f"jerk-limited motions of design {robot.design.name!r}"):
-            runs = sm.run_smoothness(robot.design, config)
+        runs = sm.run_smoothness(robot.design, config, progress=working)
     except InfeasibleError as err:
         code = EXIT_UNREACHABLE if err.which.startswith("workspace") else EXIT_INFEASIBLE
         raise CliError(str(err), code) from None
