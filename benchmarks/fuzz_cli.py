@@ -1,10 +1,13 @@
 """Fuzz of the whole command line: several hundred malformed or extreme invocations.
 
 Every ``hybrid5`` command is called with bad and extreme values of each option (1e308, 1e-300,
-nan, inf, 0, negative, text, ``1_000``, non-ASCII digits, empty), with broken design files
-(binary, non-UTF-8, BOM, huge and tiny values), truncated or hostile CSV files and bad output
-paths. Each invocation runs in a fresh folder, in a worker process (restarted after a timeout),
-and is judged on what the documented contract says:
+nan, inf, 0, -0, negative, text, ``1_000``, non-ASCII digits, empty), with broken design files
+(binary, non-UTF-8, BOM, huge and tiny values), truncated, binary, empty or missing input files
+and folders in their place, and bad output paths (empty, a folder, a missing folder, /proc).
+The commands of the second wave (simulate, codegen, identify, excite, calibrate, tolerance,
+calibration-poses, pareto, payload, workspace --stiffness) run on valid inputs made once at the
+start (:func:`prepared_inputs`). Each invocation runs in a fresh folder, in a worker process
+(restarted after a timeout), and is judged on what the documented contract says:
 
 * the exit code is one of 0, 2, 3, 4, 5 (never 1, never a traceback);
 * a failing invocation (code != 0) leaves no file behind in its folder (nothing partial);
@@ -204,7 +207,136 @@ def cases(base_design: str) -> list[tuple[str, list[str]]]:
     add("synth", "--out", "s", "--vary", "nosuch")
     add("mintime", "--from", "0", "0", "-0.85", "0", "0", "--to", "0", "0", "-0.85", "0", "0",
         "--out", "m.csv")
+    out += later_cases()
     return out
+
+
+#: Values of the numeric options of the commands added later (a shorter list: each valid one
+#: may run a simulation or a solve).
+LATER_NUMBERS = ("1e308", "nan", "inf", "-0", "0", "-1", "abc", "", "1_000", "1e309")
+#: Cheap valid settings of the later commands.
+CHEAP_EXCITE = ("--period", "1", "--harmonics", "2", "--rate", "50", "--max-iter", "3")
+CHEAP_POSES = ("--n", "6", "--candidates", "30")
+CHEAP_PARETO = ("--levels", "0.3", "--generations", "0", "--gridpoints", "12")
+CHEAP_PAYLOAD = ("--masses", "2", "--gridpoints", "40", "--no-jerk")
+#: Broken input files of the later commands (names in INPUTS or made by ``prepared_inputs``).
+BROKEN_INPUTS = ("binary.toml", "empty.csv", "truncated_cycle.csv", "text.csv", ".",
+                 "nosuch.csv", "huge.csv")
+
+
+def later_cases() -> list[tuple[str, list[str]]]:
+    """The commands added in the second wave: simulate, codegen, identify, excite, calibrate,
+    tolerance, calibration-poses, pareto, payload and workspace --stiffness."""
+    out: list[tuple[str, list[str]]] = []
+
+    def add(*argv: str) -> None:
+        out.append((argv[0], list(argv)))
+
+    numeric = [
+        *[("simulate", "--in", "cycle.csv", "--out", "sim.csv", option, "{v}")
+          for option in ("--rate", "--substeps", "--bandwidth", "--damping", "--payload",
+                         "--mass-scale", "--viscous", "--encoder-counts", "--encoder-noise",
+                         "--hold", "--settle")],
+        ("simulate", "--in", "cycle.csv", "--out", "sim.csv", "--video", "v.gif", "--slowdown",
+         "{v}"),
+        ("identify", "--in", "cycle.csv", "--out", "id.toml", "--filter", "{v}"),
+        *[("excite", "--out", "ex.csv", *CHEAP_EXCITE, option, "{v}")
+          for option in ("--period", "--harmonics", "--rate", "--margin", "--seed",
+                         "--max-iter")],
+        *[("calibrate", "--in", "meas.csv", "--out", "cal.toml", option, "{v}")
+          for option in ("--noise", "--folds")],
+        ("tolerance", "--spec", "tol.toml", "--out", "tol.nc", "--quiet", "--workers", "{v}"),
+        *[("calibration-poses", "--out", "p.csv", *CHEAP_POSES, option, "{v}")
+          for option in ("--n", "--noise", "--candidates", "--seed")],
+        *[("pareto", "--out", "pf", *CHEAP_PARETO, option, "{v}")
+          for option in ("--gridpoints", "--population", "--generations",
+                         "--population-gridpoints", "--f-min", "--kmin", "--workers")],
+        ("pareto", "--out", "pf", "--generations", "0", "--gridpoints", "12", "--levels", "{v}"),
+        *[("payload", "--out", "pl", *CHEAP_PAYLOAD, option, "{v}")
+          for option in ("--dwell", "--masses", "--gridpoints")],
+        ("payload", "--out", "pl", *CHEAP_PAYLOAD, "--center", "0", "0", "{v}"),
+        ("workspace", "--stiffness", "--resolution", "{v}", "--out", "m.nc", "--quiet"),
+        ("workspace", "--stiffness", "--resolution", "0.1", "--k-min", "{v}", "--out", "m.nc",
+         "--quiet"),
+    ]
+    for template in numeric:
+        for v in LATER_NUMBERS:
+            add(*(a.replace("{v}", v) for a in template))
+    # broken input files
+    for name in BROKEN_INPUTS:
+        add("simulate", "--in", name, "--out", "sim.csv")
+        add("simulate", "--in", "cycle.csv", "--out", "sim.csv", "--config", name)
+        add("identify", "--in", name, "--out", "id.toml")
+        add("calibrate", "--in", name, "--out", "cal.toml")
+        add("tolerance", "--spec", name, "--out", "tol.nc", "--quiet")
+    for name in ("binary.toml", "empty.toml", "L1_1e308.toml", "latin1.toml", "."):
+        add("codegen", "--out", "c", "--design", name)
+        add("excite", "--out", "ex.csv", *CHEAP_EXCITE, "--design", name)
+        add("calibration-poses", "--out", "p.csv", *CHEAP_POSES, "--design", name)
+        add("payload", "--out", "pl", *CHEAP_PAYLOAD, "--design", name)
+        add("pareto", "--out", "pf", *CHEAP_PARETO, "--design", name)
+        add("workspace", "--stiffness", "--resolution", "0.1", "--out", "m.nc", "--quiet",
+            "--design", name)
+    # text options
+    for value in ("", "nosuch", "L1,,L2", "\u00e9"):
+        add("identify", "--in", "cycle.csv", "--out", "id.toml", "--unknown", value)
+        add("calibration-poses", "--out", "p.csv", *CHEAP_POSES, "--criterion", value)
+        add("pareto", "--out", "pf", *CHEAP_PARETO, "--objectives", value)
+        add("pareto", "--out", "pf", *CHEAP_PARETO, "--vary", value)
+        add("simulate", "--in", "cycle.csv", "--out", "sim.csv", "--law", value)
+    # output paths (unwritable, folders, missing folders, existing files of another kind)
+    outs = {"simulate": ("simulate", "--in", "cycle.csv", "--out", "{o}"),
+            "simulate-figure": ("simulate", "--in", "cycle.csv", "--out", "s.csv", "--figure",
+                                "{o}"),
+            "simulate-video": ("simulate", "--in", "cycle.csv", "--out", "s.csv", "--video",
+                               "{o}"),
+            "codegen": ("codegen", "--out", "{o}"),
+            "identify": ("identify", "--in", "cycle.csv", "--out", "{o}"),
+            "excite": ("excite", "--out", "{o}", *CHEAP_EXCITE),
+            "calibrate": ("calibrate", "--in", "meas.csv", "--out", "{o}"),
+            "calibrate-report": ("calibrate", "--in", "meas.csv", "--out", "c.toml", "--report",
+                                 "{o}"),
+            "tolerance": ("tolerance", "--spec", "tol.toml", "--quiet", "--out", "{o}"),
+            "calibration-poses": ("calibration-poses", *CHEAP_POSES, "--out", "{o}"),
+            "pareto": ("pareto", *CHEAP_PARETO, "--out", "{o}"),
+            "payload": ("payload", *CHEAP_PAYLOAD, "--out", "{o}")}
+    for argv in outs.values():
+        for target in ("", "nofolder/x.out", ".", "/proc/x.out", "poses.csv/x"):
+            add(*(a.replace("{o}", target) for a in argv))
+    return out
+
+
+def prepared_inputs() -> dict[str, bytes]:
+    """Valid inputs of the later commands, made once: the standard cycle's trajectory file
+    (``hybrid5 topp --cycle``), tracker measurements of a simulated as-built robot, a small
+    tolerance spec; and the cycle file cut in the middle of a line."""
+    import numpy as np
+    from typer.testing import CliRunner
+
+    from hybrid5.kinematics import Design, Robot
+    from hybrid5.optim.calibration.poses import candidate_joints
+    from hybrid5.studies.calibration import (
+        measurement_csv,
+        simulate_as_built,
+        simulate_measurements,
+    )
+    from hybrid5.studies.cli import app
+
+    with tempfile.TemporaryDirectory(prefix="hybrid5-fuzz-inputs-") as tmp:
+        cycle = Path(tmp) / "cycle.csv"
+        done = CliRunner().invoke(app, ["topp", "--cycle", "--out", str(cycle)])
+        if done.exit_code != 0:
+            raise RuntimeError(f"hybrid5 topp --cycle failed: {done.output}")
+        cycle_bytes = cycle.read_bytes()
+    design = Design.load("wu2017")
+    rng = np.random.default_rng(1)
+    truth = simulate_as_built(design, rng)
+    joints = candidate_joints(Robot(design), 40, rng)
+    meas = measurement_csv(joints, simulate_measurements(truth, joints, 1e-5, rng))
+    spec = ("samples = 20\n[tolerances]\nL2 = 1e-3\n[grid]\nx = [-0.1, 0.1, 2]\n"
+            "y = [-0.1, 0.1, 2]\nz = [-0.9, -0.9, 1]\n")
+    return {"cycle.csv": cycle_bytes, "truncated_cycle.csv": cycle_bytes[:len(cycle_bytes) // 2],
+            "meas.csv": meas.encode(), "tol.toml": spec.encode()}
 
 
 WORKER = r"""
@@ -301,6 +433,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"[{n}] hybrid5 " + " ".join(repr(a) if not a or " " in a else a for a in argv_))
         print(f"{len(todo)} invocations")
         return 0
+    designs.update(prepared_inputs())
     worker, findings, per_command = Worker(), [], {}
     start = time.perf_counter()
     for n, (command, argv_) in todo:

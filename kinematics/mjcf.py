@@ -41,6 +41,7 @@ to the hybrid5 joints :math:`\theta_i, \alpha, \beta` and platform coordinates.
 from __future__ import annotations
 
 import os
+import sys
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -65,6 +66,20 @@ AXIAL_INERTIA_RATIO = 1e-3
 DEFAULT_TIMESTEP = 1e-4
 DEFAULT_SOLREF = (1e-3, 1.0)
 DEFAULT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+
+
+def _mujoco_warning(message: str) -> None:
+    # called from C inside mj_step: must not raise (a Python warning may, under -W error)
+    sys.stderr.write(f"MuJoCo warning: {message}\n")
+
+
+def _route_mujoco_warnings(mujoco) -> None:
+    """MuJoCo's warnings (e.g. a diverging simulation) on stderr only: its default handler
+    also appends them to ``MUJOCO_LOG.TXT`` in the working folder, a file no command may leave
+    behind. Installed once per process, unless another handler is set; divergence itself is
+    detected by the callers from the model's state."""
+    if mujoco.get_mju_user_warning() is None:
+        mujoco.set_mju_user_warning(_mujoco_warning)
 
 
 def _fmt(values) -> str:
@@ -306,9 +321,11 @@ class MujocoModel:
 
     @cached_property
     def model(self):
-        """The compiled ``mujoco.MjModel``."""
+        """The compiled ``mujoco.MjModel`` (MuJoCo's warnings routed to Python's,
+        :func:`_route_mujoco_warnings`)."""
         import mujoco
 
+        _route_mujoco_warnings(mujoco)
         return mujoco.MjModel.from_xml_string(self.xml)
 
     @cached_property

@@ -492,6 +492,13 @@ def test_floor_the_tip_clears_but_the_tool_crosses(planner):
     assert TILTED_FLOOR - lowest.min() == pytest.approx(depth["floor (tool)"], abs=2e-5)
 
 
+def test_goal_equal_to_start_is_rejected_before_building(planner):
+    cached = len(planner._cache)
+    with pytest.raises(InvalidInputError, match="goal: the same pose as the start"):
+        planner.solve(A, A + 1e-12, n_intervals=16)
+    assert len(planner._cache) == cached
+
+
 def test_capsule_below_the_floor_at_the_start_is_rejected(planner):
     """At 1 rad of swing the tool reaches 3.7 mm below the tip: a floor 2 mm below the tip is
     refused before any solve, naming the body, unless the tip alone is checked."""

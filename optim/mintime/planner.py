@@ -59,6 +59,8 @@ WARM_START_GRIDPOINTS = 300
 WRIST_MODES = {"free": (), "hold-swing": (3,), "hold-roll": (4,), "hold-both": (3, 4)}
 #: Largest start-goal difference (rad) of a held wrist angle.
 HOLD_TOL = 1e-9
+#: Start and goal closer than this (m and rad, every coordinate) are the same pose.
+SAME_POSE_TOL = 1e-9
 #: How far (m) a capsule at the start or goal may reach below the floor: rounding only (a tool
 #: axis along -z puts the tool's lowest point on the tip exactly).
 FLOOR_TOL = 1e-9
@@ -142,6 +144,10 @@ class MinTimePlanner:
                 raise InvalidInputError(f"{what}: expected one pose of 5 values {list(POSE_NAMES)},"
                                         f" got shape {np.shape(value)}")
             poses[what] = rows[0]
+        if np.abs(poses["goal"] - poses["start"]).max() <= SAME_POSE_TOL:
+            raise InvalidInputError(
+                f"goal: the same pose as the start ({', '.join(f'{v:.6g}' for v in poses['start'])}"
+                f"; within {SAME_POSE_TOL:g} m or rad): there is no motion to plan")
         if not isinstance(limits, MotionLimits):
             raise InvalidInputError(f"limits: expected a MotionLimits, got {type(limits).__name__}")
         if limits.of_order(3):
@@ -277,9 +283,10 @@ class MinTimePlanner:
         Raises
         ------
         InvalidInputError
-            Non-finite or malformed input, start or goal below the floor or inside a box (tip or,
-            with ``bodies``, a capsule; a capsule below the floor), a held wrist angle that
-            differs between start and goal (all checked before any solve).
+            Non-finite or malformed input, goal equal to start, start or goal below the floor
+            or inside a box (tip or, with ``bodies``, a capsule; a capsule below the floor), a
+            held wrist angle that differs between start and goal (all checked before any
+            solve).
         UnreachablePoseError
             Start or goal outside the workspace (arm and condition named).
         InfeasibleError

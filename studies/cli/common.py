@@ -203,7 +203,7 @@ def parse_number(text: str, what: str, low: float | None = None, high: float | N
     """
     if not _NUMBER.fullmatch(text.strip()):
         raise _not_a_number(text, what, "a decimal number such as -0.85 or 1e-3")
-    value = float(text)
+    value = float(text) + 0.0  # -0 is 0: no sign reaches the work (e.g. a scale of -0.0)
     if not math.isfinite(value):
         raise CliError(f"{what} = {text!r}: beyond the range of a float (about 1.8e308)")
     return check_range(what, value, low, high, unit)

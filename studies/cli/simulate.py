@@ -18,7 +18,16 @@ from hybrid5.kinematics.files import save_figure
 from hybrid5.optim.status import SolverError
 
 from . import app
-from .common import EXIT_OK, CliError, DesignOption, exit_on_error, help_text, load_robot
+from .common import (
+    EXIT_OK,
+    CliError,
+    DesignOption,
+    check_size,
+    exit_on_error,
+    help_text,
+    load_robot,
+    number,
+)
 
 #: MuJoCo diverged (a bug to report, or a plant far off its model).
 EXIT_NUMERICAL = 5
@@ -34,6 +43,15 @@ TIP_COLUMNS = ("x_m", "y_m", "z_m")
 Opt = typer.Option
 
 
+#: Parsers of the number options (decimal ASCII, finite; ranges checked with the TOML's values).
+NUM, INT = number(), number(integer=True)
+#: Memory (bytes) per control period of a run (references, feedforward, logs: about 20 arrays
+#: of 5 floats) and wall time (s) per period and per physics step on this machine (estimates).
+PERIOD_BYTES = 1000
+PERIOD_SECONDS = 3e-5
+STEP_SECONDS = 2e-5
+
+
 def _simulate(
     infile: Annotated[Path, Opt("--in", help="Trajectory CSV (hybrid5 topp --out; t, joints "
                                              "and rates are used).")],
@@ -46,33 +64,33 @@ def _simulate(
     law: Annotated[str | None, Opt("--law", metavar="computed_torque|pd",
                                    help="Control law (default computed_torque: inverse-dynamics "
                                         "feedforward + PD).")] = None,
-    rate: Annotated[float | None, Opt("--rate", help="Control rate (Hz), default 1000.")] = None,
-    substeps: Annotated[int | None, Opt("--substeps", help="Physics steps per control period "
+    rate: Annotated[float | None, Opt("--rate", parser=NUM, help="Control rate (Hz), default 1000.")] = None,
+    substeps: Annotated[int | None, Opt("--substeps", parser=INT, help="Physics steps per control period "
                                                            "(default 10).")] = None,
-    bandwidth: Annotated[float | None, Opt("--bandwidth", help="Natural frequency of the "
+    bandwidth: Annotated[float | None, Opt("--bandwidth", parser=NUM, help="Natural frequency of the "
                                                                "default gains (Hz), default "
                                                                "20.")] = None,
-    damping: Annotated[float | None, Opt("--damping", help="Damping ratio of the default "
+    damping: Annotated[float | None, Opt("--damping", parser=NUM, help="Damping ratio of the default "
                                                            "gains, default 1.")] = None,
-    payload: Annotated[float | None, Opt("--payload", help="Payload mass added to the plant, "
+    payload: Annotated[float | None, Opt("--payload", parser=NUM, help="Payload mass added to the plant, "
                                                            "unknown to the controller (kg).")]
     = None,
-    mass_scale: Annotated[float | None, Opt("--mass-scale", help="Factor on the plant's body "
+    mass_scale: Annotated[float | None, Opt("--mass-scale", parser=NUM, help="Factor on the plant's body "
                                                                  "masses and inertias.")] = None,
-    viscous: Annotated[float | None, Opt("--viscous", help="Viscous friction added to every "
+    viscous: Annotated[float | None, Opt("--viscous", parser=NUM, help="Viscous friction added to every "
                                                            "plant joint (N m s/rad).")] = None,
-    coulomb: Annotated[float | None, Opt("--coulomb", help="Coulomb friction added to every "
+    coulomb: Annotated[float | None, Opt("--coulomb", parser=NUM, help="Coulomb friction added to every "
                                                            "plant joint (N m).")] = None,
-    encoder_counts: Annotated[int | None, Opt("--encoder-counts", help="Encoder counts per "
+    encoder_counts: Annotated[int | None, Opt("--encoder-counts", parser=INT, help="Encoder counts per "
                                                                        "motor revolution (0 "
                                                                        "ideal).")] = None,
-    encoder_noise: Annotated[float | None, Opt("--encoder-noise", help="Encoder noise, standard "
+    encoder_noise: Annotated[float | None, Opt("--encoder-noise", parser=NUM, help="Encoder noise, standard "
                                                                        "deviation (rad, joint "
                                                                        "side).")] = None,
-    seed: Annotated[int | None, Opt("--seed", help="Seed of the encoder noise.")] = None,
-    hold: Annotated[float | None, Opt("--hold", help="Run on after the motion (s), default "
+    seed: Annotated[int | None, Opt("--seed", parser=INT, help="Seed of the encoder noise.")] = None,
+    hold: Annotated[float | None, Opt("--hold", parser=NUM, help="Run on after the motion (s), default "
                                                      "0.1.")] = None,
-    settle: Annotated[float | None, Opt("--settle", help="Settling time of the summary's "
+    settle: Annotated[float | None, Opt("--settle", parser=NUM, help="Settling time of the summary's "
                                                          "settled error (s), default 0.05.")]
     = None,
     summary: Annotated[Path | None, Opt("--summary", help="JSON summary; default next to --out "
@@ -81,7 +99,7 @@ def _simulate(
                                                         "time.")] = None,
     video: Annotated[Path | None, Opt("--video", help="Video of the run (.mp4 or .gif), the "
                                                       "planned path drawn.")] = None,
-    slowdown: Annotated[float, Opt("--slowdown", help="Video: times slower than real "
+    slowdown: Annotated[float, Opt("--slowdown", parser=NUM, help="Video: times slower than real "
                                                       "time.")] = 10.0,
 ) -> None:
     options = {
@@ -181,6 +199,11 @@ def run_simulate(*, infile: Path, out: Path, design: str, config: Path | None,
         if not (np.isfinite(slowdown) and slowdown > 0):
             raise CliError(f"--slowdown = {slowdown!r}: must be a finite number > 0")
     trajectory = read_trajectory(infile, need=("q", "qd"))
+    ctl = sim_config.controller
+    periods = (float(trajectory.t[-1] - trajectory.t[0]) + sim_config.hold_s) * ctl.rate_hz
+    check_size(f"the run at --rate {ctl.rate_hz:g} Hz with --substeps {ctl.substeps} "
+               f"({periods:.3g} control periods)", periods, PERIOD_BYTES,
+               PERIOD_SECONDS + ctl.substeps * STEP_SECONDS)
     try:
         result = simulate(robot.design, trajectory, sim_config,
                           dynamics=shared_dynamics(robot.design))

@@ -170,26 +170,36 @@ def synth(
                 raise CliError(f"--scheduler: {err}") from None
         _check_inputs(problem, out, workspace, kmin, config.points, len(pb.vary),
                       0.0 if cycle else confirm_resolution, allow_long)
+        created = not out.exists()
         out.mkdir(parents=True, exist_ok=True)
         try:
-            with working(f"{problem} synthesis of {', '.join(pb.vary)} from design "
-                         f"{config.design!r}"):
-                if cycle:
-                    result = study.run_cycle_study(config, out, scheduler=scheduler)
-                else:
-                    result = study.run_study(config, out, scheduler=scheduler)
-        except InfeasibleError as err:
-            raise CliError(f"infeasible: {err}", EXIT_INFEASIBLE) from None
-        except SolverError as err:
-            raise CliError(f"solver failure ({err.status.value}): {err}", EXIT_SOLVER) from None
-        except sweep.SweepError as err:  # e.g. no scheduler answers at --scheduler
-            raise CliError(str(err)) from None
+            result = _run(study, config, out, scheduler, cycle, problem, pb)
+        except BaseException:  # a failed run leaves no new empty folder (chunks stay to resume)
+            if created and out.is_dir() and not any(out.iterdir()):
+                out.rmdir()
+            raise
         paths = study.write_outputs(result, pb, out, write=write_atomic)
         if as_json:
             typer.echo(json_text(json.loads(paths["summary"].read_text())))
             return
         (_print_cycle if cycle else _print_kinematic)(result, pb, kmin)
         typer.echo(f"wrote {', '.join(str(p) for p in paths.values())}")
+
+
+def _run(study, config, out, scheduler, cycle: bool, problem: str, pb):
+    """The study's solve, its failures as :class:`CliError` with their exit codes."""
+    try:
+        with working(f"{problem} synthesis of {', '.join(pb.vary)} from design "
+                     f"{config.design!r}"):
+            if cycle:
+                return study.run_cycle_study(config, out, scheduler=scheduler)
+            return study.run_study(config, out, scheduler=scheduler)
+    except InfeasibleError as err:
+        raise CliError(f"infeasible: {err}", EXIT_INFEASIBLE) from None
+    except SolverError as err:
+        raise CliError(f"solver failure ({err.status.value}): {err}", EXIT_SOLVER) from None
+    except sweep.SweepError as err:  # e.g. no scheduler answers at --scheduler
+        raise CliError(str(err)) from None
 
 
 def _print_kinematic(result, pb, kmin) -> None:

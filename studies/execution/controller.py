@@ -60,7 +60,7 @@ def _number(key: str, value: Any) -> float:
 
 def _bounded(key: str, value: Any, *, low: float = 0.0, strict: bool = True,
              unit: str = "") -> float:
-    value = _number(key, value)
+    value = _number(key, value) + 0.0  # -0.0 is 0 (numpy refuses a scale of -0.0)
     if value < low or (strict and value == low):
         raise InvalidInputError(f"{key} = {value!r}{unit}: must be {'>' if strict else '>='} "
                                 f"{low:g}{unit}")
