@@ -23,9 +23,11 @@ from .common import (
     CliError,
     DesignOption,
     check_output_file,
+    check_size,
     exit_on_error,
     help_text,
     load_robot,
+    number,
 )
 from .topp import EXIT_SOLVER
 
@@ -96,17 +98,27 @@ def identify_command(
         typer.echo(f"wrote {out}")
 
 
+#: Memory (bytes) per sample of the excitation's check and file (joints, rates, torques).
+SAMPLE_BYTES = 2000
+
+
 def excite_command(
     outfile: Annotated[Path, typer.Option("--out", metavar="FILE", show_default=False,
                                           help="Trajectory CSV, written atomically.")],
     design: DesignOption = "wu2017",
-    period: Annotated[float, typer.Option("--period", help="Length of the motion (s).")] = 4.0,
-    harmonics: Annotated[int, typer.Option("--harmonics", help="Fourier harmonics.")] = 5,
-    rate: Annotated[float, typer.Option("--rate", help="Sample rate (Hz).")] = 250.0,
+    period: Annotated[float, typer.Option("--period", parser=number(1e-3, 3600.0, "s"),
+                                          help="Length of the motion (s).")] = 4.0,
+    harmonics: Annotated[int, typer.Option("--harmonics", parser=number(1, 50, integer=True),
+                                           help="Fourier harmonics (1 .. 50).")] = 5,
+    rate: Annotated[float, typer.Option("--rate", parser=number(1.0, 1e5, "Hz"),
+                                        help="Sample rate (Hz).")] = 250.0,
     margin: Annotated[float, typer.Option(
-        "--margin", help="Fraction of each torque and speed limit the optimiser may use.")] = 0.85,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the random start.")] = 0,
-    max_iter: Annotated[int, typer.Option("--max-iter", help="IPOPT iterations.")] = 300,
+        "--margin", parser=number(1e-3, 1.0),
+        help="Fraction of each torque and speed limit the optimiser may use.")] = 0.85,
+    seed: Annotated[int, typer.Option("--seed", parser=number(0, 2**32 - 1, integer=True),
+                                      help="Seed of the random start.")] = 0,
+    max_iter: Annotated[int, typer.Option("--max-iter", parser=number(1, 10**5, integer=True),
+                                          help="IPOPT iterations.")] = 300,
 ) -> None:
     """Excitation trajectory for identification: a finite Fourier series of the tool pose, at rest
     at both ends, whose coefficients IPOPT chooses for a well-conditioned base regressor within
@@ -122,6 +134,8 @@ def excite_command(
                 raise CliError(f"{name} {value!r}: must be a finite number > 0")
         if max_iter < 1:
             raise CliError(f"--max-iter {max_iter}: must be >= 1")
+        check_size(f"--period {period:g} s at --rate {rate:g} Hz ({period * rate:.3g} samples)",
+                   period * rate, SAMPLE_BYTES)
         robot = load_robot(design)
         dyn = Dynamics(robot, jit=False)
         reg = Regressor(dyn)

@@ -204,26 +204,33 @@ def run_simulate(*, infile: Path, out: Path, design: str, config: Path | None,
     check_size(f"the run at --rate {ctl.rate_hz:g} Hz with --substeps {ctl.substeps} "
                f"({periods:.3g} control periods)", periods, PERIOD_BYTES,
                PERIOD_SECONDS + ctl.substeps * STEP_SECONDS)
+    if video is not None:  # every frame is held in memory (a GIF is written at once)
+        from hybrid5.studies.execution.video import write_video
+
+        frame = write_video.__kwdefaults__
+        frames = periods / ctl.rate_hz * slowdown * frame["fps"]
+        check_size(f"--video at --slowdown {slowdown:g} ({frames:.3g} frames)", frames,
+                   3 * frame["width"] * frame["height"])
     try:
         result = simulate(robot.design, trajectory, sim_config,
                           dynamics=shared_dynamics(robot.design))
     except SolverError as err:
         raise CliError(str(err), EXIT_NUMERICAL) from None
-    write_simulation(out, result, command=f"hybrid5 simulate --in {infile}")
-    result.write_summary(summary)
-    written = [str(out), str(summary)]
+    # the outputs likeliest to fail first (rendering), the CSV and summary last
+    shown = []
+    if video is not None:
+        info = write_video(result, video, slowdown=slowdown)
+        shown.append(f"{video} ({info.frames} frames)")
     if figure is not None:
         from hybrid5.studies.execution.plots import plot_tracking
 
         save_figure(plot_tracking({infile.name: result},
                                   title=f"hybrid5 simulate {infile.name}, design "
                                         f"{robot.design.name}"), figure)
-        written.append(str(figure))
-    if video is not None:
-        from hybrid5.studies.execution.video import write_video
-
-        info = write_video(result, video, slowdown=slowdown)
-        written.append(f"{video} ({info.frames} frames)")
+        shown.insert(0, str(figure))
+    result.write_summary(summary)
+    write_simulation(out, result, command=f"hybrid5 simulate --in {infile}")
+    written = [str(out), str(summary), *shown]
     tr = result.tracking
     use = ", ".join(f"{100 * u:.0f}" for u in tr.peak_torque_use)
     typer.echo(f"tool-tip error: max {1e3 * tr.max_error_m:.3g} mm during the motion (RMS "
