@@ -33,6 +33,7 @@ from .common import (
     exit_on_error,
     help_text,
     load_robot,
+    number,
     read_csv_table,
     write_atomic,
 )
@@ -50,6 +51,10 @@ def read_measurements(path: Path):
     return table[:, :5], table[:, 5:]
 
 
+#: The parser of --noise: a tracker's one-sigma error (m), above 1 nm and below 1 m.
+NOISE = number(1e-9, 1.0, "m")
+
+
 @app.command(help=help_text(
     """Calibrate the as-built robot from tool-tip measurements.
 
@@ -64,9 +69,10 @@ def calibrate(
     measurements: Annotated[Path, typer.Option("--in", metavar="FILE", help="measurements.csv")],
     out: Annotated[Path, typer.Option("--out", metavar="FILE", help="Calibrated design (TOML).")],
     design: DesignOption = "wu2017",
-    noise: Annotated[float, typer.Option(help="Tracker noise, one sigma per coordinate (m).")
-                     ] = DEFAULT_NOISE,
-    folds: Annotated[int, typer.Option(help="Cross-validation folds (>= 2).")] = 5,
+    noise: Annotated[float, typer.Option(parser=NOISE, help="Tracker noise, one sigma per "
+                                         "coordinate (m, 1e-9 .. 1).")] = DEFAULT_NOISE,
+    folds: Annotated[int, typer.Option(parser=number(None, 1000, integer=True),
+                                       help="Cross-validation folds (>= 2, <= 1000).")] = 5,
     report: Annotated[Path | None, typer.Option(
         "--report", metavar="FILE", help="Also write the report to this text file.",
         show_default=False)] = None,
@@ -96,15 +102,18 @@ def calibrate(
     measurements file of 'hybrid5 calibrate' once x, y, z are added, and prints the
     observability indices and the predicted held-out error against random poses."""))
 def calibration_poses(
-    n: Annotated[int, typer.Option("--n", help="Poses to choose.")] = 60,
+    n: Annotated[int, typer.Option("--n", parser=number(1, 10**5, integer=True),
+                                   help="Poses to choose.")] = 60,
     out: Annotated[Path, typer.Option("--out", metavar="FILE", help="Output CSV.")
                    ] = Path("poses.csv"),
     design: DesignOption = "wu2017",
     criterion: Annotated[str, typer.Option(help="D or E.")] = "D",
-    noise: Annotated[float, typer.Option(help="Tracker noise, one sigma per coordinate (m).")
-                     ] = DEFAULT_NOISE,
-    candidates: Annotated[int, typer.Option(help="Random candidate poses.")] = 1000,
-    seed: Annotated[int, typer.Option(help="Seed of the candidates.")] = 0,
+    noise: Annotated[float, typer.Option(parser=NOISE, help="Tracker noise, one sigma per "
+                                         "coordinate (m, 1e-9 .. 1).")] = DEFAULT_NOISE,
+    candidates: Annotated[int, typer.Option(parser=number(1, 10**6, integer=True),
+                                            help="Random candidate poses.")] = 1000,
+    seed: Annotated[int, typer.Option(parser=number(0, 2**32 - 1, integer=True),
+                                      help="Seed of the candidates.")] = 0,
 ) -> None:
     with exit_on_error("calibration-poses"):
         check_output_file(out, "--out")
