@@ -71,6 +71,9 @@ def gated(monkeypatch):
     monkeypatch.setattr(report, "run_report", _reach)
     monkeypatch.setattr("hybrid5.studies.synthesis.run_study", _reach)
     monkeypatch.setattr("hybrid5.studies.synthesis.run_cycle_study", _reach)
+    monkeypatch.setattr("hybrid5.studies.cli.mintime.MinTimePlanner", _reach)
+    monkeypatch.setattr("hybrid5.studies.cli.identify.Regressor", _reach)
+    monkeypatch.setattr("hybrid5.studies.calibration.plan_measurements", _reach)
 
 
 def invoke(argv: list[str]):
@@ -232,6 +235,12 @@ COMMAND_OPTIONS = [
     (["synth", "--out", "s", "--points", "0", "--starts", "0"],
      ["--k-min", "--kmin", "--points", "--starts", "--confirm-resolution", "--gridpoints",
       "--pareto"]),
+    (["mintime", "--from", "0", "0", "-0.85", "0", "0", "--to", "0.1", "0", "-0.85", "0", "0",
+      "--out", "m.csv"], ["--intervals", "--rate", "--floor", "--clearance", "--tool-radius",
+                          "--wrist-radius", "--tool-speed"]),
+    (["excite", "--out", "e.csv"], ["--period", "--harmonics", "--rate", "--margin", "--seed",
+                                    "--max-iter"]),
+    (["calibration-poses", "--out", "p.csv"], ["--n", "--noise", "--candidates", "--seed"]),
 ]
 
 

@@ -227,7 +227,7 @@ def test_cli_simulate(cycle_file, tmp_path):
         (["--in", str(tmp_path / "out_of_range.csv")], "sample 3 (t = 0.003 s) is outside the "
                                                        "design's joint ranges"),
         (["--law", "lqr"], "law = 'lqr': expected one of"),
-        (["--bandwidth", "nan"], "bandwidth_hz = nan: must be a finite number"),
+        (["--bandwidth", "nan"], "'--bandwidth': 'nan': must be a finite number"),
         (["--config", str(tmp_path / "bad.toml")], "payload_mass = nan"),
         (["--frobnicate"], "No such option"),
         (["--video", str(tmp_path / "x.avi")], "expected a name ending in .mp4 or .gif"),
