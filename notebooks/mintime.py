@@ -53,7 +53,8 @@ print(obstacle)
 # ## Pick and place across the standard obstacle
 # A = (-152.5, 0, -850 mm), B = A + (305, 0, 0) mm, once with the roll turning 90° and once
 # without; each move free and with the standard cycle's 25 mm obstacle between A and B and a
-# floor at z = -850 mm.
+# floor at z = -850 mm. The tool tip and, by default, the tool and wrist capsules (the design's
+# `[bodies]` radii) are kept out of the obstacle and above the floor.
 
 # %%
 start = np.array([-0.1525, 0.0, -0.85, 0.0, 0.0])
@@ -79,7 +80,8 @@ for name, goal in goals.items():
 # $\Delta\beta/\dot\beta_{max} + \dot\beta_{max}/\ddot\beta_{max}$ with
 # $\ddot\beta_{max} = \tau_{\beta,max} / M_{\beta\beta}$ (the roll's torque limit over its
 # diagonal inertia): a lower bound the mesh optimum approaches from above. The delta can clear
-# the obstacle within that time, so the obstacle costs nothing.
+# the obstacle within that time, so the obstacle costs next to nothing (the capsules, which
+# must not dip below the floor while the tool swings, add under 0.1 % here).
 
 # %%
 drives = robot.design.drives

@@ -337,9 +337,11 @@ def section_mintime(config: ReportConfig) -> Section:
     text = f"""\
 Rest-to-rest from A = (-152.5, 0, -850 mm) to B = A + (305, 0, 0) mm, path free (CasADi/IPOPT,
 {n} intervals, exact torque limits at both ends of every interval), without and with the
-standard cycle's 25 mm obstacle and a floor at z = -850 mm, against the time-optimal motion
-along the straight line and along the gate path. With the 90 deg roll the roll drive's speed
-sets the time (pi/2 / 12.57 rad/s + its acceleration) and the obstacle costs nothing.
+standard cycle's 25 mm obstacle and a floor at z = -850 mm (kept out and above them: the tool
+tip and the tool and wrist capsules of the design's [bodies] radii), against the time-optimal
+motion along the straight line and along the gate path. With the 90 deg roll the roll drive's
+speed sets the time (pi/2 / 12.57 rad/s + its acceleration) and the obstacle costs next to
+nothing (under 0.1 % at 50 intervals).
 
 {table}
 

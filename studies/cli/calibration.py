@@ -35,6 +35,7 @@ from .common import (
     load_robot,
     number,
     read_csv_table,
+    working,
     write_atomic,
 )
 from .workspace import QuietOption, SchedulerOption, WorkersOption
@@ -83,7 +84,9 @@ def calibrate(
             check_output_file(report, "--report")
         nominal = load_robot(design).design
         joints, tips = read_measurements(measurements)
-        study = cal.run_calibration(nominal, joints, tips, noise=noise, folds=folds)
+        with working(f"calibrate: fitting {len(joints)} poses and a {folds}-fold "
+                     "cross-validation"):
+            study = cal.run_calibration(nominal, joints, tips, noise=noise, folds=folds)
         data = study.calibration.design.to_dict()
         data["name"] = f"{nominal.name}-calibrated"
         Design.from_dict(data, source=str(out)).save(out)
@@ -119,8 +122,9 @@ def calibration_poses(
         check_output_file(out, "--out")
         if not (noise > 0 and noise < 1):
             raise CliError(f"--noise = {noise!r}: must be in (0, 1) m")
-        plan = cal.plan_measurements(load_robot(design).design, n, criterion=criterion,
-                                     noise=noise, candidates=candidates, seed=seed)
+        with working(f"calibration-poses: choosing {n} of {candidates} candidate poses"):
+            plan = cal.plan_measurements(load_robot(design).design, n, criterion=criterion,
+                                         noise=noise, candidates=candidates, seed=seed)
         write_atomic(out, plan.csv())
         typer.echo(f"{n} {criterion}-optimal poses written to {out}: O1 = {plan.o1:.4g}, "
                    f"O3 = {plan.o3:.4g}; predicted held-out RMS {plan.predicted_rms * 1e6:.3g} um "

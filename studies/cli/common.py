@@ -288,6 +288,24 @@ def check_output_folder(path: Path, what: str) -> Path:
     return path
 
 
+@contextlib.contextmanager
+def made_folder(path: Path) -> Iterator[Path]:
+    """Create the output folder ``path`` (and missing parents) for the block; if the block fails
+    and the folder was new and is still empty, remove it again, so that a failed run leaves
+    nothing behind (files the block wrote, e.g. chunks to resume from, stay)."""
+    path = Path(path)
+    created = not path.exists()
+    path.mkdir(parents=True, exist_ok=True)
+    if not path.is_dir():
+        raise CliError(f"--out {str(path)!r}: not a folder")
+    try:
+        yield path
+    except BaseException:
+        if created and path.is_dir() and not any(path.iterdir()):
+            path.rmdir()
+        raise
+
+
 #: Runs estimated longer than this (s) need ``--allow-long``.
 LONG_SECONDS = 3600.0
 #: Largest share of the RAM available now that one run may plan to use.

@@ -28,6 +28,7 @@ from .common import (
     help_text,
     load_robot,
     number,
+    working,
 )
 from .topp import EXIT_SOLVER
 
@@ -78,9 +79,11 @@ def identify_command(
         if cutoff is not None or qd is None or qdd is None:
             filtered = filter_log(log.t, log.q, log.tau, cutoff=cutoff or DEFAULT_CUTOFF)
             q, qd, qdd, tau = filtered.q, filtered.qd, filtered.qdd, filtered.tau
-        reg = Regressor(Dynamics(robot, jit=False))
         try:
-            result = identify(reg, q, qd, qdd, tau, unknown=names)
+            with working(f"identify: fitting the body model and friction to {q.shape[0]} "
+                         "samples"):
+                reg = Regressor(Dynamics(robot, jit=False))
+                result = identify(reg, q, qd, qdd, tau, unknown=names)
         except SolverError as err:
             raise CliError(f"the consistent solve failed: {err}", EXIT_SOLVER) from None
         result.design.save(out)
@@ -137,11 +140,13 @@ def excite_command(
         check_size(f"--period {period:g} s at --rate {rate:g} Hz ({period * rate:.3g} samples)",
                    period * rate, SAMPLE_BYTES)
         robot = load_robot(design)
-        dyn = Dynamics(robot, jit=False)
-        reg = Regressor(dyn)
         try:
-            result = excite(reg, base_parameters(reg), harmonics=harmonics, period=period,
-                            rate=rate, margin=margin, seed=seed, max_iter=max_iter)
+            with working(f"excite: choosing {harmonics} harmonics over {period:g} s (IPOPT, at "
+                         f"most {max_iter} iterations)"):
+                dyn = Dynamics(robot, jit=False)
+                reg = Regressor(dyn)
+                result = excite(reg, base_parameters(reg), harmonics=harmonics, period=period,
+                                rate=rate, margin=margin, seed=seed, max_iter=max_iter)
         except SolverError as err:
             raise CliError(f"the excitation solve failed: {err}", EXIT_SOLVER) from None
         t = result.trajectory.times(rate)

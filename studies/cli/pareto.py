@@ -12,7 +12,16 @@ from typing import Annotated
 import typer
 
 from . import app
-from .common import CliError, JsonOption, exit_on_error, help_text, json_text, write_atomic
+from .common import (
+    CliError,
+    JsonOption,
+    exit_on_error,
+    help_text,
+    json_text,
+    made_folder,
+    working,
+    write_atomic,
+)
 
 
 @app.command("pareto", help=help_text("""
@@ -72,14 +81,14 @@ def pareto(
             population=population, generations=generations,
             population_gridpoints=population_gridpoints, min_frequency=f_min)
         config.problem()  # validates the problem before any work
-        out.mkdir(parents=True, exist_ok=True)
-        if not out.is_dir():
-            raise CliError(f"--out {str(out)!r}: not a folder")
-        study = ps.run_pareto(config, scheduler=scheduler, n_workers=workers)
-        if not study.front:
-            raise CliError("no level of the front was solved: "
-                           + "; ".join(f"{p.level:g}: {p.status}" for p in study.levels), 4)
-        paths = ps.write_pareto(study, out, write=write_atomic)
+        levels_text = f"{len(config.levels)}" if config.levels else "the default"
+        with made_folder(out), working(f"pareto: {levels_text} levels of "
+                                       f"{', '.join(config.objectives)}"):
+            study = ps.run_pareto(config, scheduler=scheduler, n_workers=workers)
+            if not study.front:
+                raise CliError("no level of the front was solved: "
+                               + "; ".join(f"{p.level:g}: {p.status}" for p in study.levels), 4)
+            paths = ps.write_pareto(study, out, write=write_atomic)
         if as_json:
             typer.echo(json_text(json.loads(paths["summary"].read_text())))
             return

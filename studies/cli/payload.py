@@ -13,7 +13,7 @@ import typer
 from hybrid5.optim.paths import CYCLE_CENTRE
 
 from . import app
-from .common import CliError, exit_on_error, help_text
+from .common import exit_on_error, help_text, made_folder, working
 
 
 @app.command("payload", help=help_text("""
@@ -41,10 +41,9 @@ def payload(
         config = pl.PayloadConfig(design=design, centre=tuple(center), dwell=dwell,
                                   n_masses=masses, n_gridpoints=gridpoints,
                                   jerk=False if no_jerk else None)
-        out.mkdir(parents=True, exist_ok=True)
-        if not out.is_dir():
-            raise CliError(f"--out {str(out)!r}: not a folder")
-        ds = pl.payload_curve(config)
+        with made_folder(out), working(f"payload: {masses} payload masses on {gridpoints} "
+                                       "gridpoints"):
+            ds = pl.payload_curve(config)
         with atomic_path(out / "payload.nc") as tmp:
             ds.to_netcdf(tmp)
         with atomic_path(out / "payload.csv") as tmp:

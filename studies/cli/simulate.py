@@ -27,6 +27,7 @@ from .common import (
     help_text,
     load_robot,
     number,
+    working,
 )
 
 #: MuJoCo diverged (a bug to report, or a plant far off its model).
@@ -212,14 +213,17 @@ def run_simulate(*, infile: Path, out: Path, design: str, config: Path | None,
         check_size(f"--video at --slowdown {slowdown:g} ({frames:.3g} frames)", frames,
                    3 * frame["width"] * frame["height"])
     try:
-        result = simulate(robot.design, trajectory, sim_config,
-                          dynamics=shared_dynamics(robot.design))
+        with working(f"simulate: {periods:.0f} control periods at {ctl.rate_hz:g} Hz "
+                     f"({ctl.substeps} physics steps each)"):
+            result = simulate(robot.design, trajectory, sim_config,
+                              dynamics=shared_dynamics(robot.design))
     except SolverError as err:
         raise CliError(str(err), EXIT_NUMERICAL) from None
     # the outputs likeliest to fail first (rendering), the CSV and summary last
     shown = []
     if video is not None:
-        info = write_video(result, video, slowdown=slowdown)
+        with working(f"simulate: rendering {video}"):
+            info = write_video(result, video, slowdown=slowdown)
         shown.append(f"{video} ({info.frames} frames)")
     if figure is not None:
         from hybrid5.studies.execution.plots import plot_tracking

@@ -28,6 +28,7 @@ from .common import (
     exit_on_error,
     help_text,
     json_text,
+    made_folder,
     number,
     output_path,
     parse_number,
@@ -170,14 +171,8 @@ def synth(
                 raise CliError(f"--scheduler: {err}") from None
         _check_inputs(problem, out, workspace, kmin, config.points, len(pb.vary),
                       0.0 if cycle else confirm_resolution, allow_long)
-        created = not out.exists()
-        out.mkdir(parents=True, exist_ok=True)
-        try:
+        with made_folder(out):  # a failed run leaves no new empty folder (chunks stay)
             result = _run(study, config, out, scheduler, cycle, problem, pb)
-        except BaseException:  # a failed run leaves no new empty folder (chunks stay to resume)
-            if created and out.is_dir() and not any(out.iterdir()):
-                out.rmdir()
-            raise
         paths = study.write_outputs(result, pb, out, write=write_atomic)
         if as_json:
             typer.echo(json_text(json.loads(paths["summary"].read_text())))
