@@ -22,6 +22,7 @@ from .common import (
     EXIT_OK,
     CliError,
     DesignOption,
+    atomic_outputs,
     check_size,
     exit_on_error,
     help_text,
@@ -46,6 +47,9 @@ Opt = typer.Option
 
 #: Parsers of the number options (decimal ASCII, finite; ranges checked with the TOML's values).
 NUM, INT = number(), number(integer=True)
+#: Upper ends of the gains and the noise (the TOML's values check their lower ends): a bandwidth
+#: beyond 10 kHz, a damping ratio beyond 100 or 1 rad of encoder noise is no controller.
+BANDWIDTH, DAMPING, ENC = number(None, 1e4, "Hz"), number(None, 100.0), number(None, 1.0, "rad")
 #: Memory (bytes) per control period of a run (references, feedforward, logs: about 20 arrays
 #: of 5 floats) and wall time (s) per period and per physics step on this machine (estimates).
 PERIOD_BYTES = 1000
@@ -68,10 +72,10 @@ def _simulate(
     rate: Annotated[float | None, Opt("--rate", parser=NUM, help="Control rate (Hz), default 1000.")] = None,
     substeps: Annotated[int | None, Opt("--substeps", parser=INT, help="Physics steps per control period "
                                                            "(default 10).")] = None,
-    bandwidth: Annotated[float | None, Opt("--bandwidth", parser=NUM, help="Natural frequency of the "
+    bandwidth: Annotated[float | None, Opt("--bandwidth", parser=BANDWIDTH, help="Natural frequency of the "
                                                                "default gains (Hz), default "
                                                                "20.")] = None,
-    damping: Annotated[float | None, Opt("--damping", parser=NUM, help="Damping ratio of the default "
+    damping: Annotated[float | None, Opt("--damping", parser=DAMPING, help="Damping ratio of the default "
                                                            "gains, default 1.")] = None,
     payload: Annotated[float | None, Opt("--payload", parser=NUM, help="Payload mass added to the plant, "
                                                            "unknown to the controller (kg).")]
@@ -85,7 +89,7 @@ def _simulate(
     encoder_counts: Annotated[int | None, Opt("--encoder-counts", parser=INT, help="Encoder counts per "
                                                                        "motor revolution (0 "
                                                                        "ideal).")] = None,
-    encoder_noise: Annotated[float | None, Opt("--encoder-noise", parser=NUM, help="Encoder noise, standard "
+    encoder_noise: Annotated[float | None, Opt("--encoder-noise", parser=ENC, help="Encoder noise, standard "
                                                                        "deviation (rad, joint "
                                                                        "side).")] = None,
     seed: Annotated[int | None, Opt("--seed", parser=INT, help="Seed of the encoder noise.")] = None,
@@ -219,22 +223,23 @@ def run_simulate(*, infile: Path, out: Path, design: str, config: Path | None,
                               dynamics=shared_dynamics(robot.design))
     except SolverError as err:
         raise CliError(str(err), EXIT_NUMERICAL) from None
-    # the outputs likeliest to fail first (rendering), the CSV and summary last
-    shown = []
-    if video is not None:
-        with working(f"simulate: rendering {video}"):
-            info = write_video(result, video, slowdown=slowdown)
-        shown.append(f"{video} ({info.frames} frames)")
-    if figure is not None:
-        from hybrid5.studies.execution.plots import plot_tracking
+    written = [str(out), str(summary)]
+    # CSV and summary renamed together, only after the video and the figure are written
+    with atomic_outputs(out, summary) as (tmp_csv, tmp_json):
+        write_simulation(tmp_csv, result, command=f"hybrid5 simulate --in {infile}")
+        result.write_summary(tmp_json)
+        if video is not None:
+            with working(f"simulate: rendering {video}"):
+                info = write_video(result, video, slowdown=slowdown)
+        if figure is not None:
+            from hybrid5.studies.execution.plots import plot_tracking
 
-        save_figure(plot_tracking({infile.name: result},
-                                  title=f"hybrid5 simulate {infile.name}, design "
-                                        f"{robot.design.name}"), figure)
-        shown.insert(0, str(figure))
-    result.write_summary(summary)
-    write_simulation(out, result, command=f"hybrid5 simulate --in {infile}")
-    written = [str(out), str(summary), *shown]
+            save_figure(plot_tracking({infile.name: result},
+                                      title=f"hybrid5 simulate {infile.name}, design "
+                                            f"{robot.design.name}"), figure)
+            written.append(str(figure))
+        if video is not None:
+            written.append(f"{video} ({info.frames} frames)")
     tr = result.tracking
     use = ", ".join(f"{100 * u:.0f}" for u in tr.peak_torque_use)
     typer.echo(f"tool-tip error: max {1e3 * tr.max_error_m:.3g} mm during the motion (RMS "
