@@ -106,9 +106,15 @@ class ToleranceSpec:
     def load(cls, path: str | Path) -> ToleranceSpec:
         path = Path(path)
         try:
-            data = tomllib.loads(path.read_text())
+            data = tomllib.loads(path.read_bytes().decode("utf-8-sig"))
         except tomllib.TOMLDecodeError as err:
             raise InvalidInputError(f"{path}: not valid TOML: {err}") from None
+        except UnicodeDecodeError as err:
+            raise InvalidInputError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start}); "
+                                    "a tolerance spec is a TOML text file") from None
+        except OSError as err:
+            raise InvalidInputError(f"{path}: cannot read the tolerance spec "
+                                    f"({err.strerror or err})") from None
         return cls.from_dict(data, source=str(path))
 
     def half_widths(self) -> np.ndarray:

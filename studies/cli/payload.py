@@ -13,7 +13,7 @@ import typer
 from hybrid5.optim.paths import CYCLE_CENTRE
 
 from . import app
-from .common import exit_on_error, help_text, made_folder, working
+from .common import exit_on_error, help_text, made_folder, number, working
 
 
 @app.command("payload", help=help_text("""
@@ -28,10 +28,13 @@ def payload(
     out: Annotated[Path, typer.Option("--out", metavar="DIR", help="Output folder (created).")],
     design: Annotated[str, typer.Option("--design", metavar="NAME|PATH")] = "wu2017",
     center: Annotated[tuple[float, float, float], typer.Option(
-        "--center", help="Cycle centre (m).")] = CYCLE_CENTRE,
-    dwell: Annotated[float, typer.Option("--dwell", help="Dwell at pick and at place (s).")] = 0.05,
-    masses: Annotated[int, typer.Option("--masses", help="Payload masses of the curve.")] = 12,
-    gridpoints: Annotated[int, typer.Option("--gridpoints", help="TOPP gridpoints.")] = 300,
+        "--center", parser=number(-10.0, 10.0, "m"), help="Cycle centre (m).")] = CYCLE_CENTRE,
+    dwell: Annotated[float, typer.Option("--dwell", parser=number(0.0, 3600.0, "s"),
+                                         help="Dwell at pick and at place (s).")] = 0.05,
+    masses: Annotated[int, typer.Option("--masses", parser=number(1, 1000, integer=True),
+                                        help="Payload masses of the curve.")] = 12,
+    gridpoints: Annotated[int, typer.Option("--gridpoints", parser=number(2, 10**5, integer=True),
+                                            help="TOPP gridpoints.")] = 300,
     no_jerk: Annotated[bool, typer.Option("--no-jerk", help="Torque-only curve only.")] = False,
 ) -> None:
     from hybrid5.kinematics.files import atomic_path, save_figure
