@@ -23,6 +23,7 @@ from .common import (
     CliError,
     DesignOption,
     atomic_outputs,
+    check_output_file,
     check_size,
     exit_on_error,
     help_text,
@@ -185,6 +186,7 @@ def run_simulate(*, infile: Path, out: Path, design: str, config: Path | None,
     from hybrid5.studies.report_base import shared_dynamics
     from hybrid5.studies.trajectory_file import read_trajectory
 
+    check_output_file(out, "--out", suffix=".csv")  # before with_suffix: '' or '.' is a folder
     summary = out.with_suffix(".json") if summary is None else summary
     _check_outputs({"--out": out, "--summary": summary, "--figure": figure, "--video": video,
                     "--in": None},
