@@ -238,7 +238,8 @@ def test_cli_writes_the_trajectory(tmp_path):
     out = tmp_path / "traj.csv"
     args = ["mintime", "--from", "-152.5", "0", "-850", "0", "0", "--to", "152.5", "0", "-850",
             "0", "90", "--mm", "--deg", "--floor", "-850", "--standard-obstacle",
-            "--intervals", "20", "--out", str(out), "--plots", str(tmp_path)]
+            "--intervals", "20", "--out", str(out), "--plots", str(tmp_path),
+            "--tip-only"]  # the bodies (2-5x the iterations): test_cli_checks_bodies_by_default
     res = CliRunner().invoke(app, args)
     assert res.exit_code == 0, res.output
     assert "gain" in res.stdout
