@@ -2,10 +2,10 @@ r"""Minimum-time motion between two tool poses, path free, by direct transcripti
 
 Rest-to-rest, the fastest joint motion :math:`q(t)`, :math:`t \in [0, T]`, from the tool pose
 ``start`` to the tool pose ``goal`` under the drives' torque and speed limits, with optional
-tool-space constraints: a floor :math:`z \ge z_{min}` for the tool tip, keep-out boxes the tip
-(and optionally the tool and wrist capsules) must stay out of, tool-tip speed and acceleration
-limits, and optionally the swing and/or roll held at their start values. Unlike :mod:`hybrid5.optim.topp`,
-the path is not given: the optimiser chooses it.
+tool-space constraints: a floor :math:`z \ge z_{min}` and keep-out boxes for the tool tip and,
+by default, the tool and wrist capsules of the design's ``[bodies]`` table, tool-tip speed and
+acceleration limits, and optionally the swing and/or roll held at their start values. Unlike
+:mod:`hybrid5.optim.topp`, the path is not given: the optimiser chooses it.
 
 Modules (each imports only those above it in this list)
 -------------------------------------------------------
