@@ -203,7 +203,7 @@ def parse_number(text: str, what: str, low: float | None = None, high: float | N
     """
     if not _NUMBER.fullmatch(text.strip()):
         raise _not_a_number(text, what, "a decimal number such as -0.85 or 1e-3")
-    value = float(text)
+    value = float(text) + 0.0  # -0 is 0: no sign reaches the work (e.g. a scale of -0.0)
     if not math.isfinite(value):
         raise CliError(f"{what} = {text!r}: beyond the range of a float (about 1.8e308)")
     return check_range(what, value, low, high, unit)
@@ -286,6 +286,24 @@ def check_output_folder(path: Path, what: str) -> Path:
         raise CliError(f"{what} {str(path)!r} exists and is not a folder")
     _check_writable_folder(path if path.exists() else path.parent, what)
     return path
+
+
+@contextlib.contextmanager
+def made_folder(path: Path) -> Iterator[Path]:
+    """Create the output folder ``path`` (and missing parents) for the block; if the block fails
+    and the folder was new and is still empty, remove it again, so that a failed run leaves
+    nothing behind (files the block wrote, e.g. chunks to resume from, stay)."""
+    path = Path(path)
+    created = not path.exists()
+    path.mkdir(parents=True, exist_ok=True)
+    if not path.is_dir():
+        raise CliError(f"--out {str(path)!r}: not a folder")
+    try:
+        yield path
+    except BaseException:
+        if created and path.is_dir() and not any(path.iterdir()):
+            path.rmdir()
+        raise
 
 
 #: Runs estimated longer than this (s) need ``--allow-long``.

@@ -23,9 +23,12 @@ from .common import (
     CliError,
     DesignOption,
     check_output_file,
+    check_size,
     exit_on_error,
     help_text,
     load_robot,
+    number,
+    working,
 )
 from .topp import EXIT_SOLVER
 
@@ -76,9 +79,11 @@ def identify_command(
         if cutoff is not None or qd is None or qdd is None:
             filtered = filter_log(log.t, log.q, log.tau, cutoff=cutoff or DEFAULT_CUTOFF)
             q, qd, qdd, tau = filtered.q, filtered.qd, filtered.qdd, filtered.tau
-        reg = Regressor(Dynamics(robot, jit=False))
         try:
-            result = identify(reg, q, qd, qdd, tau, unknown=names)
+            with working(f"identify: fitting the body model and friction to {q.shape[0]} "
+                         "samples"):
+                reg = Regressor(Dynamics(robot, jit=False))
+                result = identify(reg, q, qd, qdd, tau, unknown=names)
         except SolverError as err:
             raise CliError(f"the consistent solve failed: {err}", EXIT_SOLVER) from None
         result.design.save(out)
@@ -96,17 +101,27 @@ def identify_command(
         typer.echo(f"wrote {out}")
 
 
+#: Memory (bytes) per sample of the excitation's check and file (joints, rates, torques).
+SAMPLE_BYTES = 2000
+
+
 def excite_command(
     outfile: Annotated[Path, typer.Option("--out", metavar="FILE", show_default=False,
                                           help="Trajectory CSV, written atomically.")],
     design: DesignOption = "wu2017",
-    period: Annotated[float, typer.Option("--period", help="Length of the motion (s).")] = 4.0,
-    harmonics: Annotated[int, typer.Option("--harmonics", help="Fourier harmonics.")] = 5,
-    rate: Annotated[float, typer.Option("--rate", help="Sample rate (Hz).")] = 250.0,
+    period: Annotated[float, typer.Option("--period", parser=number(1e-3, 3600.0, "s"),
+                                          help="Length of the motion (s).")] = 4.0,
+    harmonics: Annotated[int, typer.Option("--harmonics", parser=number(1, 50, integer=True),
+                                           help="Fourier harmonics (1 .. 50).")] = 5,
+    rate: Annotated[float, typer.Option("--rate", parser=number(1.0, 1e5, "Hz"),
+                                        help="Sample rate (Hz).")] = 250.0,
     margin: Annotated[float, typer.Option(
-        "--margin", help="Fraction of each torque and speed limit the optimiser may use.")] = 0.85,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the random start.")] = 0,
-    max_iter: Annotated[int, typer.Option("--max-iter", help="IPOPT iterations.")] = 300,
+        "--margin", parser=number(1e-3, 1.0),
+        help="Fraction of each torque and speed limit the optimiser may use.")] = 0.85,
+    seed: Annotated[int, typer.Option("--seed", parser=number(0, 2**32 - 1, integer=True),
+                                      help="Seed of the random start.")] = 0,
+    max_iter: Annotated[int, typer.Option("--max-iter", parser=number(1, 10**5, integer=True),
+                                          help="IPOPT iterations.")] = 300,
 ) -> None:
     """Excitation trajectory for identification: a finite Fourier series of the tool pose, at rest
     at both ends, whose coefficients IPOPT chooses for a well-conditioned base regressor within
@@ -122,12 +137,16 @@ def excite_command(
                 raise CliError(f"{name} {value!r}: must be a finite number > 0")
         if max_iter < 1:
             raise CliError(f"--max-iter {max_iter}: must be >= 1")
+        check_size(f"--period {period:g} s at --rate {rate:g} Hz ({period * rate:.3g} samples)",
+                   period * rate, SAMPLE_BYTES)
         robot = load_robot(design)
-        dyn = Dynamics(robot, jit=False)
-        reg = Regressor(dyn)
         try:
-            result = excite(reg, base_parameters(reg), harmonics=harmonics, period=period,
-                            rate=rate, margin=margin, seed=seed, max_iter=max_iter)
+            with working(f"excite: choosing {harmonics} harmonics over {period:g} s (IPOPT, at "
+                         f"most {max_iter} iterations)"):
+                dyn = Dynamics(robot, jit=False)
+                reg = Regressor(dyn)
+                result = excite(reg, base_parameters(reg), harmonics=harmonics, period=period,
+                                rate=rate, margin=margin, seed=seed, max_iter=max_iter)
         except SolverError as err:
             raise CliError(f"the excitation solve failed: {err}", EXIT_SOLVER) from None
         t = result.trajectory.times(rate)

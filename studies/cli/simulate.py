@@ -18,7 +18,19 @@ from hybrid5.kinematics.files import save_figure
 from hybrid5.optim.status import SolverError
 
 from . import app
-from .common import EXIT_OK, CliError, DesignOption, exit_on_error, help_text, load_robot
+from .common import (
+    EXIT_OK,
+    CliError,
+    DesignOption,
+    atomic_outputs,
+    check_output_file,
+    check_size,
+    exit_on_error,
+    help_text,
+    load_robot,
+    number,
+    working,
+)
 
 #: MuJoCo diverged (a bug to report, or a plant far off its model).
 EXIT_NUMERICAL = 5
@@ -34,6 +46,18 @@ TIP_COLUMNS = ("x_m", "y_m", "z_m")
 Opt = typer.Option
 
 
+#: Parsers of the number options (decimal ASCII, finite; ranges checked with the TOML's values).
+NUM, INT = number(), number(integer=True)
+#: Upper ends of the gains and the noise (the TOML's values check their lower ends): a bandwidth
+#: beyond 10 kHz, a damping ratio beyond 100 or 1 rad of encoder noise is no controller.
+BANDWIDTH, DAMPING, ENC = number(None, 1e4, "Hz"), number(None, 100.0), number(None, 1.0, "rad")
+#: Memory (bytes) per control period of a run (references, feedforward, logs: about 20 arrays
+#: of 5 floats) and wall time (s) per period and per physics step on this machine (estimates).
+PERIOD_BYTES = 1000
+PERIOD_SECONDS = 3e-5
+STEP_SECONDS = 2e-5
+
+
 def _simulate(
     infile: Annotated[Path, Opt("--in", help="Trajectory CSV (hybrid5 topp --out; t, joints "
                                              "and rates are used).")],
@@ -46,33 +70,33 @@ def _simulate(
     law: Annotated[str | None, Opt("--law", metavar="computed_torque|pd",
                                    help="Control law (default computed_torque: inverse-dynamics "
                                         "feedforward + PD).")] = None,
-    rate: Annotated[float | None, Opt("--rate", help="Control rate (Hz), default 1000.")] = None,
-    substeps: Annotated[int | None, Opt("--substeps", help="Physics steps per control period "
+    rate: Annotated[float | None, Opt("--rate", parser=NUM, help="Control rate (Hz), default 1000.")] = None,
+    substeps: Annotated[int | None, Opt("--substeps", parser=INT, help="Physics steps per control period "
                                                            "(default 10).")] = None,
-    bandwidth: Annotated[float | None, Opt("--bandwidth", help="Natural frequency of the "
+    bandwidth: Annotated[float | None, Opt("--bandwidth", parser=BANDWIDTH, help="Natural frequency of the "
                                                                "default gains (Hz), default "
                                                                "20.")] = None,
-    damping: Annotated[float | None, Opt("--damping", help="Damping ratio of the default "
+    damping: Annotated[float | None, Opt("--damping", parser=DAMPING, help="Damping ratio of the default "
                                                            "gains, default 1.")] = None,
-    payload: Annotated[float | None, Opt("--payload", help="Payload mass added to the plant, "
+    payload: Annotated[float | None, Opt("--payload", parser=NUM, help="Payload mass added to the plant, "
                                                            "unknown to the controller (kg).")]
     = None,
-    mass_scale: Annotated[float | None, Opt("--mass-scale", help="Factor on the plant's body "
+    mass_scale: Annotated[float | None, Opt("--mass-scale", parser=NUM, help="Factor on the plant's body "
                                                                  "masses and inertias.")] = None,
-    viscous: Annotated[float | None, Opt("--viscous", help="Viscous friction added to every "
+    viscous: Annotated[float | None, Opt("--viscous", parser=NUM, help="Viscous friction added to every "
                                                            "plant joint (N m s/rad).")] = None,
-    coulomb: Annotated[float | None, Opt("--coulomb", help="Coulomb friction added to every "
+    coulomb: Annotated[float | None, Opt("--coulomb", parser=NUM, help="Coulomb friction added to every "
                                                            "plant joint (N m).")] = None,
-    encoder_counts: Annotated[int | None, Opt("--encoder-counts", help="Encoder counts per "
+    encoder_counts: Annotated[int | None, Opt("--encoder-counts", parser=INT, help="Encoder counts per "
                                                                        "motor revolution (0 "
                                                                        "ideal).")] = None,
-    encoder_noise: Annotated[float | None, Opt("--encoder-noise", help="Encoder noise, standard "
+    encoder_noise: Annotated[float | None, Opt("--encoder-noise", parser=ENC, help="Encoder noise, standard "
                                                                        "deviation (rad, joint "
                                                                        "side).")] = None,
-    seed: Annotated[int | None, Opt("--seed", help="Seed of the encoder noise.")] = None,
-    hold: Annotated[float | None, Opt("--hold", help="Run on after the motion (s), default "
+    seed: Annotated[int | None, Opt("--seed", parser=INT, help="Seed of the encoder noise.")] = None,
+    hold: Annotated[float | None, Opt("--hold", parser=NUM, help="Run on after the motion (s), default "
                                                      "0.1.")] = None,
-    settle: Annotated[float | None, Opt("--settle", help="Settling time of the summary's "
+    settle: Annotated[float | None, Opt("--settle", parser=NUM, help="Settling time of the summary's "
                                                          "settled error (s), default 0.05.")]
     = None,
     summary: Annotated[Path | None, Opt("--summary", help="JSON summary; default next to --out "
@@ -81,7 +105,7 @@ def _simulate(
                                                         "time.")] = None,
     video: Annotated[Path | None, Opt("--video", help="Video of the run (.mp4 or .gif), the "
                                                       "planned path drawn.")] = None,
-    slowdown: Annotated[float, Opt("--slowdown", help="Video: times slower than real "
+    slowdown: Annotated[float, Opt("--slowdown", parser=NUM, help="Video: times slower than real "
                                                       "time.")] = 10.0,
 ) -> None:
     options = {
@@ -162,6 +186,7 @@ def run_simulate(*, infile: Path, out: Path, design: str, config: Path | None,
     from hybrid5.studies.report_base import shared_dynamics
     from hybrid5.studies.trajectory_file import read_trajectory
 
+    check_output_file(out, "--out", suffix=".csv")  # before with_suffix: '' or '.' is a folder
     summary = out.with_suffix(".json") if summary is None else summary
     _check_outputs({"--out": out, "--summary": summary, "--figure": figure, "--video": video,
                     "--in": None},
@@ -181,26 +206,42 @@ def run_simulate(*, infile: Path, out: Path, design: str, config: Path | None,
         if not (np.isfinite(slowdown) and slowdown > 0):
             raise CliError(f"--slowdown = {slowdown!r}: must be a finite number > 0")
     trajectory = read_trajectory(infile, need=("q", "qd"))
-    try:
-        result = simulate(robot.design, trajectory, sim_config,
-                          dynamics=shared_dynamics(robot.design))
-    except SolverError as err:
-        raise CliError(str(err), EXIT_NUMERICAL) from None
-    write_simulation(out, result, command=f"hybrid5 simulate --in {infile}")
-    result.write_summary(summary)
-    written = [str(out), str(summary)]
-    if figure is not None:
-        from hybrid5.studies.execution.plots import plot_tracking
-
-        save_figure(plot_tracking({infile.name: result},
-                                  title=f"hybrid5 simulate {infile.name}, design "
-                                        f"{robot.design.name}"), figure)
-        written.append(str(figure))
-    if video is not None:
+    ctl = sim_config.controller
+    periods = (float(trajectory.t[-1] - trajectory.t[0]) + sim_config.hold_s) * ctl.rate_hz
+    check_size(f"the run at --rate {ctl.rate_hz:g} Hz with --substeps {ctl.substeps} "
+               f"({periods:.3g} control periods)", periods, PERIOD_BYTES,
+               PERIOD_SECONDS + ctl.substeps * STEP_SECONDS)
+    if video is not None:  # every frame is held in memory (a GIF is written at once)
         from hybrid5.studies.execution.video import write_video
 
-        info = write_video(result, video, slowdown=slowdown)
-        written.append(f"{video} ({info.frames} frames)")
+        frame = write_video.__kwdefaults__
+        frames = periods / ctl.rate_hz * slowdown * frame["fps"]
+        check_size(f"--video at --slowdown {slowdown:g} ({frames:.3g} frames)", frames,
+                   3 * frame["width"] * frame["height"])
+    try:
+        with working(f"simulate: {periods:.0f} control periods at {ctl.rate_hz:g} Hz "
+                     f"({ctl.substeps} physics steps each)"):
+            result = simulate(robot.design, trajectory, sim_config,
+                              dynamics=shared_dynamics(robot.design))
+    except SolverError as err:
+        raise CliError(str(err), EXIT_NUMERICAL) from None
+    written = [str(out), str(summary)]
+    # CSV and summary renamed together, only after the video and the figure are written
+    with atomic_outputs(out, summary) as (tmp_csv, tmp_json):
+        write_simulation(tmp_csv, result, command=f"hybrid5 simulate --in {infile}")
+        result.write_summary(tmp_json)
+        if video is not None:
+            with working(f"simulate: rendering {video}"):
+                info = write_video(result, video, slowdown=slowdown)
+        if figure is not None:
+            from hybrid5.studies.execution.plots import plot_tracking
+
+            save_figure(plot_tracking({infile.name: result},
+                                      title=f"hybrid5 simulate {infile.name}, design "
+                                            f"{robot.design.name}"), figure)
+            written.append(str(figure))
+        if video is not None:
+            written.append(f"{video} ({info.frames} frames)")
     tr = result.tracking
     use = ", ".join(f"{100 * u:.0f}" for u in tr.peak_torque_use)
     typer.echo(f"tool-tip error: max {1e3 * tr.max_error_m:.3g} mm during the motion (RMS "
