@@ -34,6 +34,7 @@ r"""Pareto fronts of the co-design on Dask: the epsilon-constraint IPOPT front, 
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import asdict, dataclass, field
@@ -464,17 +465,26 @@ def _nsga2(client, config: ParetoConfig, problem: sy.CycleProblem, seeded: np.nd
 
 
 def run_pareto(config: ParetoConfig, *, scheduler: str | None = None,
-               n_workers: int | None = 2) -> ParetoStudy:
-    """The front, its verified times, the seed and NSGA-II's cross-check (module docstring)."""
+               n_workers: int | None = 2, progress=None) -> ParetoStudy:
+    """The front, its verified times, the seed and NSGA-II's cross-check (module docstring).
+
+    ``progress(message)``, when given, returns a context manager around each stage (the IPOPT
+    chains, the verified timing of the front, NSGA-II), as the CLI's ``working`` does.
+    """
+    phase = progress or (lambda message: contextlib.nullcontext())
     problem = config.problem()
     pivots = {n: config.seed_level(problem, n) for n in config.imposed}
     senses = pf.objective_senses(config.objectives)
     with sweep.dask_client(scheduler, n_workers=n_workers) as client:
         began = time.perf_counter()
-        futures = [client.submit(_chain_task, {**_spec(config), **task}, pure=False)
-                   for task in _tasks(config, pivots)]
+        tasks = _tasks(config, pivots)
+        with phase(f"pareto: {len(tasks)} warm-started IPOPT chains over the levels of "
+                   f"{', '.join(config.imposed)}, on Dask"):
+            futures = [client.submit(_chain_task, {**_spec(config), **task}, pure=False)
+                       for task in tasks]
+            chains = client.gather(futures)
         solved: dict[tuple, pf.FrontPoint] = {}
-        for chain in client.gather(futures):
+        for chain in chains:
             for p in chain:
                 key = tuple(p.imposed[n] for n in config.imposed)
                 if key not in solved or (not solved[key].success and p.success):
@@ -486,13 +496,16 @@ def run_pareto(config: ParetoConfig, *, scheduler: str | None = None,
         front = tuple(p for p, keep in zip(ok, pf.non_dominated(F, senses), strict=True) if keep)
         rows = np.array([_row(config, problem, p.values, p.imposed) for p in front]
                         + [_row(config, problem, problem.base_values, pivots)])
-        timed = _evaluate(client, config, rows)
+        with phase(f"pareto: the verified cycle time of {len(front)} front designs and the seed"):
+            timed = _evaluate(client, config, rows)
         population, margin, passed, pop_seconds, n_eval = None, None, None, 0.0, 0
         if config.generations and front:
             began = time.perf_counter()
             F_front = _objectives(front, config.imposed, [p.cycle_time for p in front])
             picked = _seeding(F_front, senses, int(SEEDED_FRACTION * config.population))
-            population, n_eval = _nsga2(client, config, problem, rows[picked])
+            with phase(f"pareto: NSGA-II cross-check, {config.population} designs x "
+                       f"{config.generations} generations"):
+                population, n_eval = _nsga2(client, config, problem, rows[picked])
             pop_seconds = time.perf_counter() - began
     front_timed = timed["cycle_time"][:-1]
     seed_point = {"design": problem.design.name, "levels": pivots,

@@ -91,10 +91,9 @@ def pareto(
             population=population, generations=generations,
             population_gridpoints=population_gridpoints, min_frequency=f_min)
         config.problem()  # validates the problem before any work
-        levels_text = f"{len(config.levels)}" if config.levels else "the default"
-        with made_folder(out), working(f"pareto: {levels_text} levels of "
-                                       f"{', '.join(config.objectives)}"):
-            study = ps.run_pareto(config, scheduler=scheduler, n_workers=workers)
+        with made_folder(out):
+            study = ps.run_pareto(config, scheduler=scheduler, n_workers=workers,
+                                  progress=working)
             if not study.front:
                 raise CliError("no level of the front was solved: "
                                + "; ".join(f"{p.level:g}: {p.status}" for p in study.levels), 4)
