@@ -35,6 +35,16 @@ def compiled_cache(tmp_path_factory):
         os.environ["HYBRID5_CACHE"] = previous
 
 
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    """A fresh cache folder for one test (never the user's)."""
+    folder = tmp_path / "cache"
+    monkeypatch.setenv("HYBRID5_CACHE", str(folder))
+    monkeypatch.delenv("HYBRID5_COMPILE", raising=False)
+    monkeypatch.delenv("CC", raising=False)
+    return folder
+
+
 @pytest.fixture(scope="session")
 def design() -> Design:
     return Design.load("wu2017")

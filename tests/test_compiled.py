@@ -17,16 +17,6 @@ needs_cc = pytest.mark.skipif(shutil.which("cc") is None,
                               reason="no system C compiler 'cc' on PATH: nothing to compile")
 
 
-@pytest.fixture
-def cache(tmp_path, monkeypatch):
-    """A fresh cache folder for one test (never the user's)."""
-    folder = tmp_path / "cache"
-    monkeypatch.setenv("HYBRID5_CACHE", str(folder))
-    monkeypatch.delenv("HYBRID5_COMPILE", raising=False)
-    monkeypatch.delenv("CC", raising=False)
-    return folder
-
-
 def libraries(folder):
     return sorted(p.name for p in folder.glob("*.so"))
 

@@ -19,16 +19,6 @@ WU = Design.load("wu2017")
 CYLINDER = sy.PrescribedCylinder(0.3, 0.2, -0.70)
 
 
-@pytest.fixture
-def cache(tmp_path, monkeypatch):
-    """A fresh cache folder for one test (never the user's)."""
-    folder = tmp_path / "cache"
-    monkeypatch.setenv("HYBRID5_CACHE", str(folder))
-    monkeypatch.delenv("HYBRID5_COMPILE", raising=False)
-    monkeypatch.delenv("CC", raising=False)
-    return folder
-
-
 def _small(**kw) -> sy.CycleProblem:
     return sy.CycleProblem(WU, CYLINDER, centres=[(0.0, 0.0, -0.80)], n_gridpoints=10, **kw)
 
