@@ -40,7 +40,7 @@ import numpy as np
 
 from . import delta, wrist
 from . import ops as op
-from .errors import DesignError
+from .errors import DesignError, check_table
 
 #: The per-arm keys of ``[as_built]`` (each a list of three numbers, arms 1, 2, 3).
 ARM_KEYS = ("base_radius", "base_azimuth", "platform_radius", "platform_azimuth", "L1", "L2")
@@ -119,14 +119,7 @@ class AsBuilt:
     @classmethod
     def from_dict(cls, data: Any, geometry, limits, *, source: str = "[as_built]") -> AsBuilt:
         """Validate the ``[as_built]`` table: every key of :data:`KEY_SIZES`, none other."""
-        if not isinstance(data, dict):
-            raise DesignError(f"{source} must be a table, got {data!r}")
-        unknown = sorted(set(data) - set(KEY_SIZES))
-        if unknown:
-            raise DesignError(f"{source} unknown key(s) {unknown}; allowed keys are {list(KEY_SIZES)}")
-        missing = [k for k in KEY_SIZES if k not in data]
-        if missing:
-            raise DesignError(f"{source} missing key(s) {missing}")
+        check_table(data, KEY_SIZES, source, required=KEY_SIZES, error=DesignError)
         values = {}
         for key, size in KEY_SIZES.items():
             seq = [data[key]] if size == 1 else data[key]

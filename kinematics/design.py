@@ -25,7 +25,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .as_built import AsBuilt
-from .errors import DesignError
+from .errors import DesignError, check_table
 from .files import write_text
 from .stiffness_params import StiffnessParameters
 
@@ -99,15 +99,8 @@ class _Table:
 
     @classmethod
     def from_dict(cls, data: Any):
-        if not isinstance(data, dict):
-            raise DesignError(f"[{cls.table}] must be a table, got {data!r}")
         names = [f.name for f in fields(cls)]
-        unknown = sorted(set(data) - set(names))
-        if unknown:
-            raise DesignError(f"[{cls.table}] unknown key(s) {unknown}; allowed keys are {names}")
-        missing = [n for n in names if n not in data]
-        if missing:
-            raise DesignError(f"[{cls.table}] missing key(s) {missing}")
+        check_table(data, names, f"[{cls.table}]", required=names, error=DesignError)
         values = {}
         for name in names:
             value = _check_real(cls.table, name, data[name])
@@ -220,8 +213,7 @@ class BodyShapes(_Table):
     @classmethod
     def from_dict(cls, data: Any) -> BodyShapes:
         """Validate a ``[bodies]`` table; missing keys take :data:`BODY_DEFAULTS`."""
-        if not isinstance(data, dict):
-            raise DesignError(f"[bodies] must be a table, got {data!r}")
+        check_table(data, BODY_DEFAULTS, "[bodies]", error=DesignError)
         return super().from_dict({**BODY_DEFAULTS, **data})
 
 
@@ -259,15 +251,8 @@ class Drives:
 
     @classmethod
     def from_dict(cls, data: Any) -> Drives:
-        if not isinstance(data, dict):
-            raise DesignError(f"[drives] must be a table, got {data!r}")
-        unknown = sorted(set(data) - set(_DRIVE_KEYS) - set(_DRIVE_OPTIONAL))
-        if unknown:
-            raise DesignError(f"[drives] unknown key(s) {unknown}; allowed keys are "
-                              f"{list(_DRIVE_KEYS + _DRIVE_OPTIONAL)}")
-        missing = [k for k in _DRIVE_KEYS if k not in data]
-        if missing:
-            raise DesignError(f"[drives] missing key(s) {missing}")
+        check_table(data, _DRIVE_KEYS + _DRIVE_OPTIONAL, "[drives]", required=_DRIVE_KEYS,
+                    error=DesignError)
         values = {}
         for key in _DRIVE_KEYS + tuple(k for k in _DRIVE_OPTIONAL if k in data):
             seq = data[key]
@@ -343,15 +328,8 @@ class Design:
     @classmethod
     def from_dict(cls, data: Any, *, source: str = "<dict>") -> Design:
         """Build and validate a design from a nested dictionary (the TOML's structure)."""
-        if not isinstance(data, dict):
-            raise DesignError(f"{source}: a design must be a table, got {type(data).__name__}")
-        allowed = {"name", *cls._TABLES, "as_built", "stiffness", "bodies"}
-        unknown = sorted(set(data) - allowed)
-        if unknown:
-            raise DesignError(f"{source}: unknown key(s) {unknown}; allowed are {sorted(allowed)}")
-        missing = [k for k in ("name", *cls._TABLES) if k not in data]
-        if missing:
-            raise DesignError(f"{source}: missing key(s) {missing}")
+        check_table(data, ["name", *cls._TABLES, "as_built", "stiffness", "bodies"], f"{source}:",
+                    required=["name", *cls._TABLES], error=DesignError)
         name = data["name"]
         if not isinstance(name, str) or not name.strip():
             raise DesignError(f"{source}: name = {name!r}: expected a non-empty string")

@@ -45,6 +45,24 @@ class UnreachablePoseError(Hybrid5Error, ValueError):
         self.excess = excess
 
 
+def check_table(data, allowed, where: str, *, required=(), error=InvalidInputError) -> dict:
+    """``data`` if it is a table (dict) whose keys are among ``allowed`` and include every key of
+    ``required``; else ``error`` saying which keys are unknown or missing.
+
+    ``where`` starts each message: ``"[drives]"`` or ``"file.toml:"``.
+    """
+    if not isinstance(data, dict):
+        raise error(f"{where} must be a table, got {type(data).__name__}")
+    allowed = list(allowed)
+    unknown = sorted(set(data) - set(allowed))
+    if unknown:
+        raise error(f"{where} unknown key(s) {unknown}; allowed keys are {allowed}")
+    missing = [k for k in required if k not in data]
+    if missing:
+        raise error(f"{where} missing key(s) {missing}")
+    return data
+
+
 def finite_float(value, what: str) -> float:
     """``value`` as a finite float; else :class:`InvalidInputError` naming ``what`` and the value.
 

@@ -31,7 +31,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .errors import DesignError
+from .errors import DesignError, check_table
 
 N_DRIVES = 5
 
@@ -80,12 +80,7 @@ class StiffnessParameters:
     @classmethod
     def from_dict(cls, data: Any) -> StiffnessParameters:
         """Validate a ``[stiffness]`` table; missing keys take :data:`DEFAULTS`."""
-        if not isinstance(data, dict):
-            raise DesignError(f"[stiffness] must be a table, got {data!r}")
-        unknown = sorted(set(data) - set(DEFAULTS))
-        if unknown:
-            raise DesignError(f"[stiffness] unknown key(s) {unknown}; allowed keys are "
-                              f"{list(DEFAULTS)}")
+        check_table(data, DEFAULTS, "[stiffness]", error=DesignError)
         values = {**DEFAULTS, **data}
         drive = values.pop("drive")
         if not isinstance(drive, list | tuple | np.ndarray) or len(drive) != N_DRIVES:

@@ -31,6 +31,7 @@ import xarray as xr
 from hybrid5.kinematics import Design, InvalidInputError, Robot
 from hybrid5.kinematics import as_built as ab
 from hybrid5.kinematics.as_built import KEY_SIZES, N_PARAMETERS, PARAMETER_NAMES
+from hybrid5.kinematics.errors import check_table
 from hybrid5.optim.calibration import parameter_vector, tip_jacobian
 
 from . import sweep
@@ -72,19 +73,12 @@ class ToleranceSpec:
     @classmethod
     def from_dict(cls, data: Any, *, source: str = "tolerance spec") -> ToleranceSpec:
         """Validate a spec: every key known, every number finite, tolerances >= 0, counts >= 1."""
-        if not isinstance(data, dict):
-            raise InvalidInputError(f"{source}: expected a table")
-        allowed = {"tolerances", "distribution", "samples", "seed", "chunk_samples", "grid"}
-        unknown = sorted(set(data) - allowed)
-        if unknown:
-            raise InvalidInputError(f"{source}: unknown key(s) {unknown}; allowed are {sorted(allowed)}")
+        check_table(data, ["tolerances", "distribution", "samples", "seed", "chunk_samples", "grid"],
+                    f"{source}:")
         table = data.get("tolerances")
         if not isinstance(table, dict) or not table:
             raise InvalidInputError(f"{source}: [tolerances] missing or empty; keys are {list(KEY_SIZES)}")
-        bad = sorted(set(table) - set(KEY_SIZES))
-        if bad:
-            raise InvalidInputError(f"{source}: [tolerances] unknown key(s) {bad}; allowed are "
-                                    f"{list(KEY_SIZES)}")
+        check_table(table, KEY_SIZES, f"{source}: [tolerances]")
         tolerances = {k: _tolerance(source, k, v) for k, v in table.items()}
         distribution = data.get("distribution", "uniform")
         if distribution not in DISTRIBUTIONS:
@@ -93,11 +87,7 @@ class ToleranceSpec:
         ints = {k: _count(source, k, data.get(k, d), low)
                 for k, d, low in (("samples", 2000, 10), ("seed", 0, 0), ("chunk_samples", 2000, 10))}
         grid = data.get("grid", {})
-        if not isinstance(grid, dict):
-            raise InvalidInputError(f"{source}: [grid] must be a table")
-        unknown = sorted(set(grid) - {*_GRID_KEYS, "alpha", "beta"})
-        if unknown:
-            raise InvalidInputError(f"{source}: [grid] unknown key(s) {unknown}")
+        check_table(grid, [*_GRID_KEYS, "alpha", "beta"], f"{source}: [grid]")
         axes = {k: _axis(source, k, grid[k]) for k in _GRID_KEYS if k in grid}
         wrist = {k: _number(source, f"grid.{k}", grid[k]) for k in ("alpha", "beta") if k in grid}
         return cls(tolerances=tolerances, distribution=distribution, **ints, **axes, **wrist)

@@ -33,16 +33,6 @@ POSES = np.array([[0.0, 0.0, -0.9, 0.0, 0.0],
 
 
 @pytest.fixture(scope="module")
-def design():
-    return Design.load("wu2017")
-
-
-@pytest.fixture(scope="module")
-def robot(design):
-    return Robot(design)
-
-
-@pytest.fixture(scope="module")
 def stiffness(robot):
     return Stiffness(robot)
 

@@ -40,6 +40,7 @@ import numpy as np
 
 from hybrid5.kinematics import Design, InvalidInputError
 from hybrid5.kinematics.design import JOINT_NAMES
+from hybrid5.kinematics.errors import check_table
 
 #: The control laws by name.
 LAWS = ("computed_torque", "pd")
@@ -84,14 +85,7 @@ class _Table:
 
     @classmethod
     def from_dict(cls, data: Any):
-        if not isinstance(data, dict):
-            raise InvalidInputError(f"[{cls.table}] must be a table, got {data!r}")
-        names = [f.name for f in fields(cls)]
-        unknown = sorted(set(data) - set(names))
-        if unknown:
-            raise InvalidInputError(f"[{cls.table}] unknown key(s) {unknown}; allowed keys are "
-                                    f"{names}")
-        return cls(**data)
+        return cls(**check_table(data, [f.name for f in fields(cls)], f"[{cls.table}]"))
 
     def as_dict(self) -> dict[str, Any]:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -280,12 +274,7 @@ class SimulationConfig:
     def from_dict(cls, data: Any, *, source: str = "<dict>") -> SimulationConfig:
         """From the TOML layout: tables ``[controller]``, ``[mismatch]``, ``[encoder]`` and the
         top-level ``hold_s``, ``settle_s``; every key optional, none unknown."""
-        if not isinstance(data, dict):
-            raise InvalidInputError(f"{source}: expected a table, got {type(data).__name__}")
-        allowed = [*cls._TABLES, "hold_s", "settle_s"]
-        unknown = sorted(set(data) - set(allowed))
-        if unknown:
-            raise InvalidInputError(f"{source}: unknown key(s) {unknown}; allowed are {allowed}")
+        check_table(data, [*cls._TABLES, "hold_s", "settle_s"], f"{source}:")
         try:
             parts = {k: t.from_dict(data[k]) for k, t in cls._TABLES.items() if k in data}
             return cls(**parts, **{k: data[k] for k in ("hold_s", "settle_s") if k in data})
